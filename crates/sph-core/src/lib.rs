@@ -1,0 +1,31 @@
+//! Shared foundation of naval-sph: the real type, the dimension-generic vector type,
+//! the structure-of-arrays [`ParticleSet`], equations of state and error types.
+//!
+//! Every crate of the workspace depends on this one and on nothing above it. The crate has
+//! no I/O and no global state: everything a computation needs is passed in, so a domain can
+//! later be split across processes.
+#![deny(missing_docs)]
+
+pub mod eos;
+pub mod error;
+pub mod particles;
+#[cfg(feature = "strategies")]
+pub mod strategies;
+
+pub use eos::{EquationOfState, LinearEos, Tait};
+pub use error::{CoreError, Result};
+pub use particles::{FieldHandle, NewParticle, ParticleId, ParticleKind, ParticleSet};
+
+/// The floating-point type of every physical quantity.
+pub type Real = f64;
+
+/// A vector in `D` dimensions (2 or 3); positions in m, velocities in m/s.
+pub type Vector<const D: usize> = nalgebra::SVector<Real, D>;
+
+/// Standard gravity, m/s^2.
+pub const STANDARD_GRAVITY: Real = 9.81;
+
+/// Checks at compile time that `D` is a supported dimension (2 or 3).
+pub const fn assert_dimension<const D: usize>() {
+    assert!(D == 2 || D == 3, "naval-sph supports D = 2 and D = 3 only");
+}

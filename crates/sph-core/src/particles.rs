@@ -1,0 +1,552 @@
+//! The structure-of-arrays particle state.
+//!
+//! [`ParticleSet`] keeps one `Vec` per field. Values are read and written through slices, so
+//! no caller can change the length of one field alone. Every structural change (push, remove,
+//! reorder) goes through [`ParticleSet::for_each_column`], which destructures the struct
+//! exhaustively: a field added to the struct and forgotten there is a compile error.
+
+use crate::{CoreError, Real, Result, Vector};
+
+/// What a particle is and how the solver treats it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[repr(u8)]
+pub enum ParticleKind {
+    /// Integrated by the momentum and continuity equations.
+    Fluid = 0,
+    /// A wall or body particle; its state is set by the boundary model.
+    Boundary = 1,
+    /// An open-boundary buffer particle with a prescribed state.
+    Buffer = 2,
+}
+
+impl ParticleKind {
+    /// The integer written to output files (0 fluid, 1 boundary, 2 buffer).
+    pub const fn code(self) -> u8 {
+        self as u8
+    }
+}
+
+/// A stable particle identifier. Ids are handed out in increasing order and never reused,
+/// whatever particles are created, removed or reordered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ParticleId(pub u64);
+
+/// Handle of an extra per-particle field registered with
+/// [`ParticleSet::add_scalar_field`] or [`ParticleSet::add_vector_field`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct FieldHandle(usize);
+
+/// The state of one particle to be appended with [`ParticleSet::push`]. Extra fields start
+/// at zero.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewParticle<const D: usize> {
+    /// Position, m.
+    pub position: Vector<D>,
+    /// Velocity, m/s.
+    pub velocity: Vector<D>,
+    /// Mass, kg (in 2D: kg per metre of span).
+    pub mass: Real,
+    /// Density, kg/m^3.
+    pub density: Real,
+    /// Pressure, Pa.
+    pub pressure: Real,
+    /// Smoothing length h, m.
+    pub smoothing_length: Real,
+    /// Kind of particle.
+    pub kind: ParticleKind,
+}
+
+/// Particle state in structure-of-arrays layout, for `D` = 2 or 3.
+#[derive(Debug, Clone, Default)]
+pub struct ParticleSet<const D: usize> {
+    position: Vec<Vector<D>>,
+    velocity: Vec<Vector<D>>,
+    mass: Vec<Real>,
+    density: Vec<Real>,
+    pressure: Vec<Real>,
+    smoothing_length: Vec<Real>,
+    kind: Vec<ParticleKind>,
+    id: Vec<ParticleId>,
+    scalars: Vec<(String, Vec<Real>)>,
+    vectors: Vec<(String, Vec<Vector<D>>)>,
+    /// The id the next pushed particle receives.
+    next_id: u64,
+    /// Reused work space of structural operations (kept to avoid allocation in the time loop).
+    scratch_flags: Vec<bool>,
+    scratch_index: Vec<u32>,
+}
+
+/// An operation applied to every column of the particle set in turn.
+trait ColumnOp {
+    fn apply<T: Copy>(&mut self, column: &mut Vec<T>);
+}
+
+/// Mutable views of all the value columns at once, for loops that update several fields.
+#[derive(Debug)]
+pub struct FieldsMut<'a, const D: usize> {
+    /// Positions, m.
+    pub position: &'a mut [Vector<D>],
+    /// Velocities, m/s.
+    pub velocity: &'a mut [Vector<D>],
+    /// Masses, kg.
+    pub mass: &'a mut [Real],
+    /// Densities, kg/m^3.
+    pub density: &'a mut [Real],
+    /// Pressures, Pa.
+    pub pressure: &'a mut [Real],
+    /// Smoothing lengths, m.
+    pub smoothing_length: &'a mut [Real],
+    /// Kinds (may change, e.g. buffer to fluid).
+    pub kind: &'a mut [ParticleKind],
+    /// Ids (read only).
+    pub id: &'a [ParticleId],
+}
+
+impl<const D: usize> ParticleSet<D> {
+    /// An empty set.
+    pub fn new() -> Self {
+        const { crate::assert_dimension::<D>() };
+        Self {
+            position: Vec::new(),
+            velocity: Vec::new(),
+            mass: Vec::new(),
+            density: Vec::new(),
+            pressure: Vec::new(),
+            smoothing_length: Vec::new(),
+            kind: Vec::new(),
+            id: Vec::new(),
+            scalars: Vec::new(),
+            vectors: Vec::new(),
+            next_id: 0,
+            scratch_flags: Vec::new(),
+            scratch_index: Vec::new(),
+        }
+    }
+
+    /// Visits every column, including extra fields. The only place that lists the columns.
+    fn for_each_column(&mut self, op: &mut impl ColumnOp) {
+        let Self {
+            position,
+            velocity,
+            mass,
+            density,
+            pressure,
+            smoothing_length,
+            kind,
+            id,
+            scalars,
+            vectors,
+            next_id: _,
+            scratch_flags: _,
+            scratch_index: _,
+        } = self;
+        op.apply(position);
+        op.apply(velocity);
+        op.apply(mass);
+        op.apply(density);
+        op.apply(pressure);
+        op.apply(smoothing_length);
+        op.apply(kind);
+        op.apply(id);
+        for (_, c) in scalars.iter_mut() {
+            op.apply(c);
+        }
+        for (_, c) in vectors.iter_mut() {
+            op.apply(c);
+        }
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    /// True when there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+
+    /// The id the next particle pushed will get.
+    pub fn next_id(&self) -> ParticleId {
+        ParticleId(self.next_id)
+    }
+
+    /// Reserves room for `additional` more particles in every column.
+    pub fn reserve(&mut self, additional: usize) {
+        struct Reserve(usize);
+        impl ColumnOp for Reserve {
+            fn apply<T: Copy>(&mut self, c: &mut Vec<T>) {
+                c.reserve(self.0);
+            }
+        }
+        self.for_each_column(&mut Reserve(additional));
+    }
+
+    /// Appends a particle and returns its new, never-used id. Extra fields start at zero.
+    pub fn push(&mut self, p: NewParticle<D>) -> ParticleId {
+        let NewParticle { position, velocity, mass, density, pressure, smoothing_length, kind } = p;
+        let id = ParticleId(self.next_id);
+        self.next_id += 1;
+        self.position.push(position);
+        self.velocity.push(velocity);
+        self.mass.push(mass);
+        self.density.push(density);
+        self.pressure.push(pressure);
+        self.smoothing_length.push(smoothing_length);
+        self.kind.push(kind);
+        self.id.push(id);
+        for (_, c) in &mut self.scalars {
+            c.push(0.0);
+        }
+        for (_, c) in &mut self.vectors {
+            c.push(Vector::<D>::zeros());
+        }
+        debug_assert!(self.columns_consistent());
+        id
+    }
+
+    /// Removes the particles for which `remove(i)` is true, keeping the order of the rest.
+    /// Returns the number removed. Removed ids are never handed out again.
+    pub fn remove_where(&mut self, mut remove: impl FnMut(usize) -> bool) -> usize {
+        let n = self.len();
+        let mut flags = std::mem::take(&mut self.scratch_flags);
+        flags.clear();
+        flags.extend((0..n).map(&mut remove));
+        let removed = flags.iter().filter(|&&f| f).count();
+        if removed > 0 {
+            struct Compact<'a>(&'a [bool]);
+            impl ColumnOp for Compact<'_> {
+                fn apply<T: Copy>(&mut self, c: &mut Vec<T>) {
+                    let mut w = 0;
+                    for r in 0..c.len() {
+                        if !self.0[r] {
+                            c[w] = c[r];
+                            w += 1;
+                        }
+                    }
+                    c.truncate(w);
+                }
+            }
+            self.for_each_column(&mut Compact(&flags));
+        }
+        self.scratch_flags = flags;
+        debug_assert!(self.columns_consistent());
+        removed
+    }
+
+    /// Reorders every column so that new index `k` holds what was at `order[k]`.
+    /// `order` must be a permutation of `0..len()`. Allocation-free after the first call.
+    pub fn permute(&mut self, order: &[u32]) -> Result<()> {
+        let n = self.len();
+        if order.len() != n {
+            return Err(CoreError::LengthMismatch { what: "permutation", expected: n, got: order.len() });
+        }
+        // Validate and record one start per cycle.
+        let mut seen = std::mem::take(&mut self.scratch_flags);
+        let mut starts = std::mem::take(&mut self.scratch_index);
+        seen.clear();
+        seen.resize(n, false);
+        starts.clear();
+        let mut valid = true;
+        for s in 0..n {
+            if seen[s] {
+                continue;
+            }
+            starts.push(s as u32);
+            let mut j = s;
+            loop {
+                seen[j] = true;
+                let k = order[j] as usize;
+                if k >= n {
+                    valid = false;
+                    break;
+                }
+                if k == s {
+                    break;
+                }
+                if seen[k] {
+                    valid = false;
+                    break;
+                }
+                j = k;
+            }
+            if !valid {
+                break;
+            }
+        }
+        if valid {
+            struct Cycles<'a> {
+                order: &'a [u32],
+                starts: &'a [u32],
+            }
+            impl ColumnOp for Cycles<'_> {
+                fn apply<T: Copy>(&mut self, c: &mut Vec<T>) {
+                    for &s in self.starts {
+                        let s = s as usize;
+                        let first = c[s];
+                        let mut j = s;
+                        loop {
+                            let k = self.order[j] as usize;
+                            if k == s {
+                                c[j] = first;
+                                break;
+                            }
+                            c[j] = c[k];
+                            j = k;
+                        }
+                    }
+                }
+            }
+            self.for_each_column(&mut Cycles { order, starts: &starts });
+        }
+        self.scratch_flags = seen;
+        self.scratch_index = starts;
+        if valid {
+            Ok(())
+        } else {
+            Err(CoreError::invalid("permutation", "not a permutation of 0..len", "each index exactly once"))
+        }
+    }
+
+    /// Registers an extra scalar field (zero for every particle) and returns its handle.
+    pub fn add_scalar_field(&mut self, name: &str) -> Result<FieldHandle> {
+        if self.scalars.iter().any(|(n, _)| n == name) {
+            return Err(CoreError::Field(name.to_string(), "already registered"));
+        }
+        self.scalars.push((name.to_string(), vec![0.0; self.len()]));
+        Ok(FieldHandle(self.scalars.len() - 1))
+    }
+
+    /// Registers an extra vector field (zero for every particle) and returns its handle.
+    pub fn add_vector_field(&mut self, name: &str) -> Result<FieldHandle> {
+        if self.vectors.iter().any(|(n, _)| n == name) {
+            return Err(CoreError::Field(name.to_string(), "already registered"));
+        }
+        self.vectors.push((name.to_string(), vec![Vector::<D>::zeros(); self.len()]));
+        Ok(FieldHandle(self.vectors.len() - 1))
+    }
+
+    /// Handle of a registered scalar field.
+    pub fn scalar_field(&self, name: &str) -> Option<FieldHandle> {
+        self.scalars.iter().position(|(n, _)| n == name).map(FieldHandle)
+    }
+
+    /// Handle of a registered vector field.
+    pub fn vector_field(&self, name: &str) -> Option<FieldHandle> {
+        self.vectors.iter().position(|(n, _)| n == name).map(FieldHandle)
+    }
+
+    /// Values of an extra scalar field.
+    pub fn scalar(&self, h: FieldHandle) -> &[Real] {
+        &self.scalars[h.0].1
+    }
+
+    /// Mutable values of an extra scalar field.
+    pub fn scalar_mut(&mut self, h: FieldHandle) -> &mut [Real] {
+        &mut self.scalars[h.0].1
+    }
+
+    /// Values of an extra vector field.
+    pub fn vector(&self, h: FieldHandle) -> &[Vector<D>] {
+        &self.vectors[h.0].1
+    }
+
+    /// Mutable values of an extra vector field.
+    pub fn vector_mut(&mut self, h: FieldHandle) -> &mut [Vector<D>] {
+        &mut self.vectors[h.0].1
+    }
+
+    /// Names and values of the extra scalar fields (for output).
+    pub fn scalar_fields(&self) -> impl Iterator<Item = (&str, &[Real])> {
+        self.scalars.iter().map(|(n, v)| (n.as_str(), v.as_slice()))
+    }
+
+    /// Names and values of the extra vector fields (for output).
+    pub fn vector_fields(&self) -> impl Iterator<Item = (&str, &[Vector<D>])> {
+        self.vectors.iter().map(|(n, v)| (n.as_str(), v.as_slice()))
+    }
+
+    /// Positions, m.
+    pub fn positions(&self) -> &[Vector<D>] {
+        &self.position
+    }
+    /// Velocities, m/s.
+    pub fn velocities(&self) -> &[Vector<D>] {
+        &self.velocity
+    }
+    /// Masses, kg (in 2D: kg per metre of span).
+    pub fn masses(&self) -> &[Real] {
+        &self.mass
+    }
+    /// Densities, kg/m^3.
+    pub fn densities(&self) -> &[Real] {
+        &self.density
+    }
+    /// Pressures, Pa.
+    pub fn pressures(&self) -> &[Real] {
+        &self.pressure
+    }
+    /// Smoothing lengths h, m.
+    pub fn smoothing_lengths(&self) -> &[Real] {
+        &self.smoothing_length
+    }
+    /// Kinds.
+    pub fn kinds(&self) -> &[ParticleKind] {
+        &self.kind
+    }
+    /// Stable ids.
+    pub fn ids(&self) -> &[ParticleId] {
+        &self.id
+    }
+    /// Mutable positions, m.
+    pub fn positions_mut(&mut self) -> &mut [Vector<D>] {
+        &mut self.position
+    }
+    /// Mutable velocities, m/s.
+    pub fn velocities_mut(&mut self) -> &mut [Vector<D>] {
+        &mut self.velocity
+    }
+    /// Mutable densities, kg/m^3.
+    pub fn densities_mut(&mut self) -> &mut [Real] {
+        &mut self.density
+    }
+    /// Mutable pressures, Pa.
+    pub fn pressures_mut(&mut self) -> &mut [Real] {
+        &mut self.pressure
+    }
+
+    /// All value columns at once as mutable slices.
+    pub fn fields_mut(&mut self) -> FieldsMut<'_, D> {
+        FieldsMut {
+            position: &mut self.position,
+            velocity: &mut self.velocity,
+            mass: &mut self.mass,
+            density: &mut self.density,
+            pressure: &mut self.pressure,
+            smoothing_length: &mut self.smoothing_length,
+            kind: &mut self.kind,
+            id: &self.id,
+        }
+    }
+
+    /// Largest smoothing length present (0 for an empty set), m.
+    pub fn max_smoothing_length(&self) -> Real {
+        self.smoothing_length.iter().copied().fold(0.0, Real::max)
+    }
+
+    /// Number of particles of the given kind.
+    pub fn count(&self, kind: ParticleKind) -> usize {
+        self.kind.iter().filter(|&&k| k == kind).count()
+    }
+
+    /// Index of the particle with the given id (linear search; for tests and diagnostics).
+    pub fn index_of(&self, id: ParticleId) -> Option<usize> {
+        self.id.iter().position(|&x| x == id)
+    }
+
+    fn columns_consistent(&mut self) -> bool {
+        struct Lens(Vec<usize>);
+        impl ColumnOp for Lens {
+            fn apply<T: Copy>(&mut self, c: &mut Vec<T>) {
+                self.0.push(c.len());
+            }
+        }
+        let mut l = Lens(Vec::new());
+        self.for_each_column(&mut l);
+        l.0.windows(2).all(|w| w[0] == w[1])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn particle(x: Real) -> NewParticle<2> {
+        NewParticle {
+            position: Vector::<2>::new(x, -x),
+            velocity: Vector::<2>::new(2.0 * x, 0.0),
+            mass: x,
+            density: 1000.0 + x,
+            pressure: 3.0 * x,
+            smoothing_length: 0.1 + x,
+            kind: ParticleKind::Fluid,
+        }
+    }
+
+    fn set(n: usize) -> ParticleSet<2> {
+        let mut s = ParticleSet::new();
+        let f = s.add_scalar_field("tag").unwrap();
+        for i in 0..n {
+            s.push(particle(i as Real));
+            s.scalar_mut(f)[i] = 10.0 * i as Real;
+        }
+        s
+    }
+
+    /// Every column of particle `i` still belongs to the particle with the same id.
+    fn coherent(s: &ParticleSet<2>) -> bool {
+        let f = s.scalar_field("tag").unwrap();
+        (0..s.len()).all(|i| {
+            let x = s.ids()[i].0 as Real;
+            s.masses()[i] == x
+                && s.positions()[i] == Vector::<2>::new(x, -x)
+                && s.velocities()[i].x == 2.0 * x
+                && s.densities()[i] == 1000.0 + x
+                && s.pressures()[i] == 3.0 * x
+                && s.smoothing_lengths()[i] == 0.1 + x
+                && s.scalar(f)[i] == 10.0 * x
+        })
+    }
+
+    #[test]
+    fn ids_are_never_reused() {
+        let mut s = set(5);
+        assert_eq!(s.remove_where(|i| i == 4), 1);
+        let id = s.push(particle(5.0));
+        assert_eq!(id, ParticleId(5));
+        assert_eq!(s.next_id(), ParticleId(6));
+    }
+
+    #[test]
+    fn remove_keeps_every_field_together() {
+        let mut s = set(10);
+        assert_eq!(s.remove_where(|i| i % 3 == 0), 4);
+        assert_eq!(s.len(), 6);
+        assert!(coherent(&s));
+        let ids: Vec<u64> = s.ids().iter().map(|i| i.0).collect();
+        assert_eq!(ids, vec![1, 2, 4, 5, 7, 8]);
+    }
+
+    #[test]
+    fn permute_moves_every_field_together() {
+        let mut s = set(7);
+        let order = [3u32, 0, 6, 5, 1, 2, 4];
+        s.permute(&order).unwrap();
+        assert!(coherent(&s));
+        let ids: Vec<u32> = s.ids().iter().map(|i| i.0 as u32).collect();
+        assert_eq!(ids, order);
+    }
+
+    #[test]
+    fn permute_rejects_non_permutations() {
+        let mut s = set(4);
+        assert!(s.permute(&[0, 1, 1, 3]).is_err());
+        assert!(s.permute(&[0, 1, 2]).is_err());
+        assert!(s.permute(&[0, 1, 2, 9]).is_err());
+        assert!(coherent(&s));
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn random_permutations_keep_particles_whole(seed in proptest::collection::vec(0u32..1000, 1..60)) {
+            let n = seed.len();
+            let mut s = set(n);
+            let mut order: Vec<u32> = (0..n as u32).collect();
+            order.sort_by_key(|&k| (seed[k as usize], k));
+            s.permute(&order).unwrap();
+            proptest::prop_assert!(coherent(&s));
+            let ids: Vec<u32> = s.ids().iter().map(|i| i.0 as u32).collect();
+            proptest::prop_assert_eq!(ids, order);
+        }
+    }
+}

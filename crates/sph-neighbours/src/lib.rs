@@ -1,0 +1,2 @@
+//! Neighbour search for SPH.
+#![deny(missing_docs)]
