@@ -429,6 +429,38 @@ impl<const D: usize> ParticleSet<D> {
         }
     }
 
+    /// All value columns plus the extra scalar fields `scalars` and vector fields `vectors`
+    /// as mutable slices at once (for integrators that keep earlier states as extra fields).
+    /// Errors if a handle is repeated or out of range.
+    #[allow(clippy::type_complexity)]
+    pub fn fields_with_extras_mut<const S: usize, const V: usize>(
+        &mut self,
+        scalars: [FieldHandle; S],
+        vectors: [FieldHandle; V],
+    ) -> Result<(FieldsMut<'_, D>, [&mut [Real]; S], [&mut [Vector<D>]; V])> {
+        let s = self
+            .scalars
+            .get_disjoint_mut(scalars.map(|h| h.0))
+            .map_err(|_| CoreError::Field(format!("{scalars:?}"), "repeated or unknown scalar handle"))?
+            .map(|(_, c)| c.as_mut_slice());
+        let v = self
+            .vectors
+            .get_disjoint_mut(vectors.map(|h| h.0))
+            .map_err(|_| CoreError::Field(format!("{vectors:?}"), "repeated or unknown vector handle"))?
+            .map(|(_, c)| c.as_mut_slice());
+        let f = FieldsMut {
+            position: &mut self.position,
+            velocity: &mut self.velocity,
+            mass: &mut self.mass,
+            density: &mut self.density,
+            pressure: &mut self.pressure,
+            smoothing_length: &mut self.smoothing_length,
+            kind: &mut self.kind,
+            id: &self.id,
+        };
+        Ok((f, s, v))
+    }
+
     /// Largest smoothing length present (0 for an empty set), m.
     pub fn max_smoothing_length(&self) -> Real {
         self.smoothing_length.iter().copied().fold(0.0, Real::max)
