@@ -76,8 +76,12 @@ impl<const D: usize> Kernel<D> for CubicSpline {
 
     #[inline]
     fn gradient_factor(&self, r: Real, h: Real) -> Real {
+        <Self as Kernel<D>>::gradient_factor_inv(self, r, h.recip())
+    }
+
+    #[inline]
+    fn gradient_factor_inv(&self, r: Real, inv_h: Real) -> Real {
         let sigma = const { Self::sigma(D) };
-        let inv_h = h.recip();
         let q = r * inv_h;
         // f'(q) / q; on the inner piece the division cancels exactly.
         let df_over_q = if q < 1.0 {

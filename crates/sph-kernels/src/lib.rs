@@ -68,6 +68,14 @@ pub trait Kernel<const D: usize>: Copy + Send + Sync + std::fmt::Debug + 'static
         }
     }
 
+    /// (1/r) dW/dr from the inverse smoothing length `inv_h` = 1/h (1/m): the same value as
+    /// [`Kernel::gradient_factor`], for hot loops that reuse 1/h over many pairs and so save a
+    /// division per pair.
+    #[inline]
+    fn gradient_factor_inv(&self, r: Real, inv_h: Real) -> Real {
+        self.gradient_factor(r, inv_h.recip())
+    }
+
     /// `(W(r, h), (1/r) dW/dr)` in one call, for loops that need both (e.g. a density sum
     /// followed by a force); the kernels override it to share the common sub-expressions.
     #[inline]

@@ -100,8 +100,12 @@ impl<const D: usize> Kernel<D> for QuinticSpline {
 
     #[inline]
     fn gradient_factor(&self, r: Real, h: Real) -> Real {
+        <Self as Kernel<D>>::gradient_factor_inv(self, r, h.recip())
+    }
+
+    #[inline]
+    fn gradient_factor_inv(&self, r: Real, inv_h: Real) -> Real {
         let sigma = const { Self::sigma(D) };
-        let inv_h = h.recip();
         let q = r * inv_h;
         let df_over_q = if q < 1.0 {
             df_over_q_inner(q)

@@ -15,6 +15,8 @@ pub struct Tait {
     b: Real,
     /// Exponent stored as an integer when gamma is one (faster `powi`).
     gamma_int: Option<i32>,
+    /// (gamma - 1)/2 as an integer when it is one (gamma = 7 gives 3).
+    sound_exp_int: Option<i32>,
 }
 
 impl Tait {
@@ -25,7 +27,9 @@ impl Tait {
         positive("c0", c0)?;
         positive("gamma", gamma)?;
         let gamma_int = (gamma.fract() == 0.0 && gamma <= 16.0).then_some(gamma as i32);
-        Ok(Self { rho0, c0, gamma, b: c0 * c0 * rho0 / gamma, gamma_int })
+        let e = 0.5 * (gamma - 1.0);
+        let sound_exp_int = (e.fract() == 0.0 && e.abs() <= 16.0).then_some(e as i32);
+        Ok(Self { rho0, c0, gamma, b: c0 * c0 * rho0 / gamma, gamma_int, sound_exp_int })
     }
 
     /// The pressure scale B = c0^2 rho0 / gamma, Pa.
@@ -69,7 +73,11 @@ impl EquationOfState for Tait {
 
     #[inline]
     fn sound_speed(&self, rho: Real) -> Real {
-        self.c0 * (rho / self.rho0).powf(0.5 * (self.gamma - 1.0))
+        let ratio = rho / self.rho0;
+        match self.sound_exp_int {
+            Some(e) => self.c0 * ratio.powi(e),
+            None => self.c0 * ratio.powf(0.5 * (self.gamma - 1.0)),
+        }
     }
 
     fn reference_density(&self) -> Real {
