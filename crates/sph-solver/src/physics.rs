@@ -1,0 +1,426 @@
+//! The weakly compressible SPH right-hand side: continuity, momentum and XSPH, gathered per
+//! particle in parallel.
+//!
+//! For particle i (sums over neighbours j, r_ij = x_i - x_j, h_ij = (h_i + h_j)/2):
+//! - continuity: d rho_i/dt = sum_j m_j v_ij . grad_i W_ij (+ density diffusion, fluid j);
+//! - momentum: dv_i/dt = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) grad_i W_ij + viscosity + g;
+//! - XSPH: dx_i/dt = v_i + epsilon sum_j m_j (v_j - v_i) / rho_ij W_ij (fluid j).
+//!
+//! Each particle reads its neighbours and writes only its own entries, in an order fixed by
+//! the positions, so results do not depend on the number of threads.
+
+use crate::diffusion::DensityDiffusion;
+use crate::viscosity::Viscosity;
+use crate::{Pair, SolverError};
+use rayon::prelude::*;
+use sph_boundary::{BoundaryContext, BoundaryModel};
+use sph_core::{EquationOfState, ParticleKind, ParticleSet, Real, Vector};
+use sph_kernels::Kernel;
+use sph_neighbours::{CellList, NeighbourSearch};
+
+/// Time derivatives of the particle state from one evaluation, indexed like the particles.
+#[derive(Debug, Clone, Default)]
+pub struct Derivatives<const D: usize> {
+    /// d rho/dt, kg/m^3/s.
+    pub drho_dt: Vec<Real>,
+    /// dv/dt, m/s^2 (gravity included).
+    pub accel: Vec<Vector<D>>,
+    /// XSPH velocity correction (dx/dt - v), m/s.
+    pub xsph: Vec<Vector<D>>,
+    /// Largest |h_ij v_ij . r_ij / (r^2 + eta^2)| over neighbours, m/s (for the time step).
+    pub mu_max: Vec<Real>,
+}
+
+impl<const D: usize> Derivatives<D> {
+    fn resize(&mut self, n: usize) {
+        self.drho_dt.resize(n, 0.0);
+        self.accel.resize(n, Vector::<D>::zeros());
+        self.xsph.resize(n, Vector::<D>::zeros());
+        self.mu_max.resize(n, 0.0);
+    }
+}
+
+/// Parameters of the physics shared by all models.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhysicsParams<const D: usize> {
+    /// Gravitational acceleration, m/s^2.
+    pub gravity: Vector<D>,
+    /// XSPH coefficient epsilon, in [0, 1].
+    pub xsph_epsilon: Real,
+    /// CFL number C of dt = C min(dt_force, dt_acoustic, dt_viscous), in (0, 1].
+    pub cfl: Real,
+}
+
+impl<const D: usize> PhysicsParams<D> {
+    /// Checks the ranges.
+    pub fn validate(&self) -> Result<(), SolverError> {
+        if !(self.xsph_epsilon >= 0.0 && self.xsph_epsilon <= 1.0) {
+            return Err(SolverError::config("xsph_epsilon", self.xsph_epsilon, "a number in [0, 1]"));
+        }
+        if !(self.cfl > 0.0 && self.cfl <= 1.0) {
+            return Err(SolverError::config("cfl", self.cfl, "a number in (0, 1]"));
+        }
+        if !self.gravity.iter().all(|g| g.is_finite()) {
+            return Err(SolverError::config("gravity", format!("{:?}", self.gravity), "finite components"));
+        }
+        Ok(())
+    }
+}
+
+/// The right-hand side of the equations, as the integrators see it.
+pub trait ForceModel<const D: usize>: Send + Sync {
+    /// Called once before the run.
+    fn initialise(&mut self, particles: &mut ParticleSet<D>) -> Result<(), SolverError>;
+    /// Computes the derivatives of the current state. With `reorder`, the particles are first
+    /// sorted by neighbour cell for memory locality (every field moves together).
+    fn evaluate(
+        &mut self,
+        particles: &mut ParticleSet<D>,
+        time: Real,
+        reorder: bool,
+    ) -> Result<(), SolverError>;
+    /// The derivatives of the last evaluation.
+    fn derivatives(&self) -> &Derivatives<D>;
+    /// The stable time step from the last evaluation, CFL number included, s.
+    fn stable_time_step(&self) -> Real;
+    /// Whether wall density is integrated with the fluid's.
+    fn evolves_wall_density(&self) -> bool;
+    /// Called by integrators after each update of the state.
+    fn after_update(&mut self, particles: &mut ParticleSet<D>);
+    /// The equation of state.
+    fn eos(&self) -> &dyn EquationOfState;
+    /// Gravitational acceleration, m/s^2.
+    fn gravity(&self) -> Vector<D>;
+    /// One line naming the kernel, viscosity, diffusion and boundary model.
+    fn describe(&self) -> String;
+}
+
+/// WCSPH physics generic over kernel, viscosity and density diffusion (chosen once, at the
+/// top), with a boundary model behind a trait object.
+pub struct Wcsph<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> {
+    kernel: K,
+    viscosity: V,
+    diffusion: Dd,
+    eos: Box<dyn EquationOfState>,
+    boundary: Box<dyn BoundaryModel<D, K>>,
+    params: PhysicsParams<D>,
+    search: CellList<D>,
+    derivs: Derivatives<D>,
+    aux: Vec<Aux>,
+    dt_stable: Real,
+}
+
+/// Per-particle factors shared by all pairs of a particle, packed for locality.
+#[derive(Debug, Clone, Copy, Default)]
+struct Aux {
+    /// p / rho^2, m^5/(kg s^2).
+    p_rho2: Real,
+    /// m / rho, m^D.
+    vol: Real,
+    /// Sound speed, m/s.
+    c: Real,
+}
+
+/// Everything the gather reads, borrowed once per evaluation.
+struct GatherContext<'a, const D: usize, K, V, Dd> {
+    pos: &'a [Vector<D>],
+    vel: &'a [Vector<D>],
+    rho: &'a [Real],
+    mass: &'a [Real],
+    hs: &'a [Real],
+    kind: &'a [ParticleKind],
+    aux: &'a [Aux],
+    search: &'a CellList<D>,
+    kernel: K,
+    visc: V,
+    diff: Dd,
+    eps: Real,
+    gravity: Vector<D>,
+}
+
+impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> GatherContext<'_, D, K, V, Dd> {
+    /// Pair smoothing length and its inverse; 1/h_i is reused when h_j = h_i (no division).
+    #[inline(always)]
+    fn pair_h(&self, hi: Real, inv_hi: Real, j: usize) -> (Real, Real) {
+        let hj = self.hs[j];
+        if hj == hi {
+            (hi, inv_hi)
+        } else {
+            let h = 0.5 * (hi + hj);
+            (h, 1.0 / h)
+        }
+    }
+
+    /// Continuity, momentum and XSPH rates of fluid particle i, and its largest |mu_ij|.
+    #[inline(always)]
+    fn fluid_rates(&self, i: usize) -> (Real, Vector<D>, Vector<D>, Real) {
+        let (vi, rhoi, hi, ai) = (self.vel[i], self.rho[i], self.hs[i], self.aux[i]);
+        let inv_hi = 1.0 / hi;
+        let kappa2 = K::SUPPORT * K::SUPPORT;
+        let mut drho = 0.0;
+        let mut acc = Vector::<D>::zeros();
+        let mut xs = Vector::<D>::zeros();
+        let mut mu_max: Real = 0.0;
+        self.search.for_each_neighbour(self.pos, i, |j, r_ij, r2| {
+            let (h, inv_h) = self.pair_h(hi, inv_hi, j);
+            if r2 >= kappa2 * h * h {
+                return;
+            }
+            let r = r2.sqrt();
+            let fw = self.kernel.gradient_factor_inv(r, inv_h);
+            let grad_w = r_ij * fw;
+            let v_ij = vi - self.vel[j];
+            let vr = v_ij.dot(&r_ij);
+            let (m_j, aj) = (self.mass[j], self.aux[j]);
+            drho += m_j * fw * vr;
+            acc -= grad_w * (m_j * (ai.p_rho2 + aj.p_rho2));
+            // Both pair reciprocals from one division.
+            let (r2_eta2, rho_sum) = (r2 + 0.01 * h * h, rhoi + self.rho[j]);
+            let inv_both = 1.0 / (r2_eta2 * rho_sum);
+            let (inv_r2_eta2, inv_rho_sum) = (inv_both * rho_sum, inv_both * r2_eta2);
+            let mu = h * vr * inv_r2_eta2;
+            mu_max = mu_max.max(mu.abs());
+            let pair = Pair {
+                r_ij,
+                r2,
+                v_ij,
+                vr,
+                fw,
+                grad_w,
+                h,
+                inv_r2_eta2,
+                inv_rho_sum,
+                mu,
+                rho_i: rhoi,
+                rho_j: self.rho[j],
+                m_j,
+                vol_j: aj.vol,
+                c_i: ai.c,
+                c_j: aj.c,
+            };
+            acc += self.visc.acceleration(&pair);
+            if self.kind[j] == ParticleKind::Fluid {
+                if Dd::ACTIVE {
+                    drho += self.diff.rate(&pair);
+                }
+                if self.eps > 0.0 {
+                    let w = self.kernel.value(r, h);
+                    xs -= v_ij * (2.0 * m_j * w * inv_rho_sum);
+                }
+            }
+        });
+        (drho, acc + self.gravity, xs * self.eps, mu_max)
+    }
+
+    /// Continuity rate of a wall particle whose density evolves (dynamic boundaries).
+    #[inline(always)]
+    fn wall_rate(&self, i: usize) -> Real {
+        let (vi, hi) = (self.vel[i], self.hs[i]);
+        let inv_hi = 1.0 / hi;
+        let kappa2 = K::SUPPORT * K::SUPPORT;
+        let mut drho = 0.0;
+        self.search.for_each_neighbour(self.pos, i, |j, r_ij, r2| {
+            let (h, inv_h) = self.pair_h(hi, inv_hi, j);
+            if r2 >= kappa2 * h * h {
+                return;
+            }
+            let fw = self.kernel.gradient_factor_inv(r2.sqrt(), inv_h);
+            drho += self.mass[j] * fw * (vi - self.vel[j]).dot(&r_ij);
+        });
+        drho
+    }
+}
+
+impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> std::fmt::Debug
+    for Wcsph<D, K, V, Dd>
+{
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.describe())
+    }
+}
+
+impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcsph<D, K, V, Dd> {
+    /// Assembles the physics. Fails on out-of-range parameters.
+    pub fn new(
+        kernel: K,
+        viscosity: V,
+        diffusion: Dd,
+        eos: Box<dyn EquationOfState>,
+        boundary: Box<dyn BoundaryModel<D, K>>,
+        params: PhysicsParams<D>,
+    ) -> Result<Self, SolverError> {
+        params.validate()?;
+        Ok(Self {
+            kernel,
+            viscosity,
+            diffusion,
+            eos,
+            boundary,
+            params,
+            search: CellList::new(),
+            derivs: Derivatives::default(),
+            aux: Vec::new(),
+            dt_stable: Real::INFINITY,
+        })
+    }
+
+    /// The neighbour structure of the last evaluation.
+    pub fn search(&self) -> &CellList<D> {
+        &self.search
+    }
+
+    fn update_search(&mut self, particles: &mut ParticleSet<D>, reorder: bool) -> Result<(), SolverError> {
+        let radius = K::SUPPORT * particles.max_smoothing_length();
+        self.search.update(particles.positions(), radius)?;
+        if reorder {
+            particles.permute(self.search.cell_order())?;
+            self.search.update(particles.positions(), radius)?;
+        }
+        Ok(())
+    }
+
+    /// Pressure of every particle from its density.
+    fn equation_of_state_pass(&mut self, particles: &mut ParticleSet<D>) {
+        let eos = &*self.eos;
+        let f = particles.fields_mut();
+        (f.pressure, &*f.density)
+            .into_par_iter()
+            .with_min_len(1024)
+            .for_each(|(p, &rho)| *p = eos.pressure(rho));
+    }
+
+    /// Per-particle factors of the pair terms, after the boundary model set the walls.
+    fn pair_factor_pass(&mut self, particles: &ParticleSet<D>) {
+        let eos = &*self.eos;
+        let (rho, pre, mass) = (particles.densities(), particles.pressures(), particles.masses());
+        self.aux.resize(rho.len(), Aux::default());
+        self.aux.par_iter_mut().with_min_len(1024).enumerate().for_each(|(i, a)| {
+            let inv_rho = 1.0 / rho[i];
+            *a = Aux {
+                p_rho2: pre[i] * inv_rho * inv_rho,
+                vol: mass[i] * inv_rho,
+                c: eos.sound_speed(rho[i]),
+            };
+        });
+    }
+
+    fn gather(&mut self, particles: &ParticleSet<D>) {
+        let ctx = GatherContext {
+            pos: particles.positions(),
+            vel: particles.velocities(),
+            rho: particles.densities(),
+            mass: particles.masses(),
+            hs: particles.smoothing_lengths(),
+            kind: particles.kinds(),
+            aux: &self.aux,
+            search: &self.search,
+            kernel: self.kernel,
+            visc: self.viscosity,
+            diff: self.diffusion,
+            eps: self.params.xsph_epsilon,
+            gravity: self.params.gravity,
+        };
+        let walls_evolve = self.boundary.evolves_wall_density();
+        let d = &mut self.derivs;
+        d.resize(ctx.pos.len());
+        (&mut d.drho_dt[..], &mut d.accel[..], &mut d.xsph[..], &mut d.mu_max[..])
+            .into_par_iter()
+            .with_min_len(256)
+            .enumerate()
+            .for_each(|(i, (drho, acc, xsph, mu))| match ctx.kind[i] {
+                ParticleKind::Fluid => (*drho, *acc, *xsph, *mu) = ctx.fluid_rates(i),
+                ParticleKind::Boundary if walls_evolve => {
+                    (*drho, *acc, *xsph, *mu) =
+                        (ctx.wall_rate(i), Vector::<D>::zeros(), Vector::<D>::zeros(), 0.0)
+                }
+                _ => (*drho, *acc, *xsph, *mu) = (0.0, Vector::<D>::zeros(), Vector::<D>::zeros(), 0.0),
+            });
+    }
+
+    fn compute_time_step(&mut self, particles: &ParticleSet<D>) {
+        let kind = particles.kinds();
+        let hs = particles.smoothing_lengths();
+        let d = &self.derivs;
+        let aux = &self.aux[..];
+        let visc = self.viscosity;
+        let dt = (0..kind.len())
+            .into_par_iter()
+            .with_min_len(1024)
+            .filter(|&i| kind[i] == ParticleKind::Fluid)
+            .map(|i| {
+                let h = hs[i];
+                let a = d.accel[i].norm();
+                let dt_f = if a > 0.0 { (h / a).sqrt() } else { Real::INFINITY };
+                let dt_cv = h / (aux[i].c + d.mu_max[i]);
+                dt_f.min(dt_cv).min(visc.time_step_limit(h))
+            })
+            .reduce(|| Real::INFINITY, Real::min);
+        self.dt_stable = self.params.cfl * dt;
+    }
+}
+
+impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> ForceModel<D>
+    for Wcsph<D, K, V, Dd>
+{
+    fn initialise(&mut self, particles: &mut ParticleSet<D>) -> Result<(), SolverError> {
+        self.boundary.initialise(particles, &*self.eos)?;
+        Ok(())
+    }
+
+    fn evaluate(
+        &mut self,
+        particles: &mut ParticleSet<D>,
+        time: Real,
+        reorder: bool,
+    ) -> Result<(), SolverError> {
+        self.update_search(particles, reorder)?;
+        self.equation_of_state_pass(particles);
+        let ctx = BoundaryContext {
+            kernel: self.kernel,
+            search: &self.search,
+            eos: &*self.eos,
+            gravity: self.params.gravity,
+            time,
+        };
+        self.boundary.prepare(particles, &ctx);
+        self.pair_factor_pass(particles);
+        self.gather(particles);
+        self.compute_time_step(particles);
+        Ok(())
+    }
+
+    fn derivatives(&self) -> &Derivatives<D> {
+        &self.derivs
+    }
+
+    fn stable_time_step(&self) -> Real {
+        self.dt_stable
+    }
+
+    fn evolves_wall_density(&self) -> bool {
+        self.boundary.evolves_wall_density()
+    }
+
+    fn after_update(&mut self, particles: &mut ParticleSet<D>) {
+        self.boundary.after_update(particles, &*self.eos);
+    }
+
+    fn eos(&self) -> &dyn EquationOfState {
+        &*self.eos
+    }
+
+    fn gravity(&self) -> Vector<D> {
+        self.params.gravity
+    }
+
+    fn describe(&self) -> String {
+        format!(
+            "{}D WCSPH: kernel {}, viscosity {}, density diffusion {}, boundary {}",
+            D,
+            K::NAME,
+            V::NAME,
+            Dd::NAME,
+            self.boundary.name()
+        )
+    }
+}

@@ -1,0 +1,164 @@
+//! The time loop driver: steps, periodic reordering, and stability checks.
+
+use crate::integrator::Integrator;
+use crate::{format_vector, ForceModel, SolverError};
+use rayon::prelude::*;
+use sph_core::{ParticleKind, ParticleSet, Real, Vector};
+
+/// Bounds that a healthy run stays inside.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits<const D: usize> {
+    /// Lower corner of the domain, m.
+    pub domain_min: Vector<D>,
+    /// Upper corner of the domain, m.
+    pub domain_max: Vector<D>,
+    /// Smallest admissible fluid density, kg/m^3.
+    pub density_min: Real,
+    /// Largest admissible fluid density, kg/m^3.
+    pub density_max: Real,
+}
+
+/// Drives a run: owns the particles, the force model and the integrator.
+pub struct Solver<const D: usize> {
+    particles: ParticleSet<D>,
+    model: Box<dyn ForceModel<D>>,
+    integrator: Box<dyn Integrator<D>>,
+    limits: Limits<D>,
+    time: Real,
+    steps: u64,
+    reorder_every: u64,
+    last_dt: Real,
+}
+
+impl<const D: usize> std::fmt::Debug for Solver<D> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "Solver({}, {}, t = {}, step {})",
+            self.model.describe(),
+            self.integrator.name(),
+            self.time,
+            self.steps
+        )
+    }
+}
+
+impl<const D: usize> Solver<D> {
+    /// Builds a solver, initialising the model and the integrator on the particles.
+    /// Particles are reordered by cell every `reorder_every` steps (0: never).
+    pub fn new(
+        mut particles: ParticleSet<D>,
+        mut model: Box<dyn ForceModel<D>>,
+        mut integrator: Box<dyn Integrator<D>>,
+        limits: Limits<D>,
+        reorder_every: u64,
+    ) -> Result<Self, SolverError> {
+        model.initialise(&mut particles)?;
+        integrator.initialise(&mut particles)?;
+        let s =
+            Self { particles, model, integrator, limits, time: 0.0, steps: 0, reorder_every, last_dt: 0.0 };
+        s.check()?;
+        Ok(s)
+    }
+
+    /// Advances one step; returns the step size, s. On instability the state is left as it
+    /// was after the failed step, for output.
+    pub fn step(&mut self) -> Result<Real, SolverError> {
+        let reorder = self.reorder_every > 0 && self.steps % self.reorder_every == 0;
+        let dt = self.integrator.step(&mut self.particles, &mut *self.model, self.time, reorder)?;
+        self.time += dt;
+        self.steps += 1;
+        self.last_dt = dt;
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(SolverError::Unstable {
+                time: self.time,
+                step: self.steps,
+                id: u64::MAX,
+                reason: format!("time step {dt} s is not positive and finite"),
+                position: "-".into(),
+            });
+        }
+        self.check()?;
+        Ok(dt)
+    }
+
+    /// Checks every fluid particle for a NaN, a position outside the domain, or a density
+    /// outside the admissible band. Reports the lowest index at fault (deterministic).
+    pub fn check(&self) -> Result<(), SolverError> {
+        let p = &self.particles;
+        let (pos, vel, rho, kind) = (p.positions(), p.velocities(), p.densities(), p.kinds());
+        let l = &self.limits;
+        let fault = (0..p.len()).into_par_iter().with_min_len(4096).find_map_first(|i| {
+            if kind[i] != ParticleKind::Fluid {
+                return None;
+            }
+            let (x, v, r) = (pos[i], vel[i], rho[i]);
+            if !(x.iter().all(|c| c.is_finite()) && v.iter().all(|c| c.is_finite()) && r.is_finite()) {
+                return Some((
+                    i,
+                    format!("has a non-finite state (velocity {}, density {r})", format_vector(&v)),
+                ));
+            }
+            if (0..D).any(|k| x[k] < l.domain_min[k] || x[k] > l.domain_max[k]) {
+                return Some((
+                    i,
+                    format!(
+                        "left the domain {} .. {}",
+                        format_vector(&l.domain_min),
+                        format_vector(&l.domain_max)
+                    ),
+                ));
+            }
+            if r < l.density_min || r > l.density_max {
+                return Some((
+                    i,
+                    format!(
+                        "has density {r:.3} kg/m^3 outside the admissible band [{}, {}]",
+                        l.density_min, l.density_max
+                    ),
+                ));
+            }
+            None
+        });
+        match fault {
+            None => Ok(()),
+            Some((i, reason)) => Err(SolverError::Unstable {
+                time: self.time,
+                step: self.steps,
+                id: p.ids()[i].0,
+                reason,
+                position: format_vector(&pos[i]),
+            }),
+        }
+    }
+
+    /// The particles.
+    pub fn particles(&self) -> &ParticleSet<D> {
+        &self.particles
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> Real {
+        self.time
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The last step size, s.
+    pub fn last_dt(&self) -> Real {
+        self.last_dt
+    }
+
+    /// The force model.
+    pub fn model(&self) -> &dyn ForceModel<D> {
+        &*self.model
+    }
+
+    /// One line describing the configuration.
+    pub fn describe(&self) -> String {
+        format!("{}, integrator {}", self.model.describe(), self.integrator.name())
+    }
+}

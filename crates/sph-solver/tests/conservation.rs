@@ -1,0 +1,120 @@
+//! Exact properties of the right-hand side and the integrators.
+
+use proptest::prelude::*;
+use sph_boundary::DalrympleKnio2001;
+use sph_core::{NewParticle, ParticleKind, ParticleSet, Real, Tait, Vector};
+use sph_kernels::{CubicSpline, Kernel, WendlandC2};
+use sph_solver::diffusion::{DensityDiffusion, MolteniColagrossi2009, NoDiffusion};
+use sph_solver::integrator::{Integrator, Symplectic, Verlet};
+use sph_solver::viscosity::{LoShao2002, Monaghan1992, Viscosity};
+use sph_solver::{ForceModel, Limits, PhysicsParams, Solver, Wcsph};
+
+fn model<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>>(
+    k: K,
+    v: V,
+    dd: Dd,
+    gravity: Vector<D>,
+) -> Box<dyn ForceModel<D>> {
+    let eos = Box::new(Tait::new(1000.0, 20.0, 7.0).unwrap());
+    let params = PhysicsParams { gravity, xsph_epsilon: 0.5, cfl: 0.2 };
+    Box::new(Wcsph::new(k, v, dd, eos, Box::new(DalrympleKnio2001), params).unwrap())
+}
+
+/// A jittered lattice of fluid particles with random velocities and densities.
+fn cloud<const D: usize>(jitter: &[Real], n_side: usize) -> ParticleSet<D> {
+    let dp = 0.01;
+    let mut set = ParticleSet::new();
+    let total = n_side.pow(D as u32);
+    for k in 0..total {
+        let mut idx = k;
+        let mut x = Vector::<D>::zeros();
+        let mut v = Vector::<D>::zeros();
+        for d in 0..D {
+            x[d] = (idx % n_side) as Real * dp + 0.3 * dp * jitter[(k * 7 + d) % jitter.len()];
+            v[d] = jitter[(k * 3 + d + 1) % jitter.len()];
+            idx /= n_side;
+        }
+        set.push(NewParticle {
+            position: x,
+            velocity: v,
+            mass: 1000.0 * dp.powi(D as i32),
+            density: 1000.0 * (1.0 + 0.01 * jitter[(k * 5) % jitter.len()]),
+            pressure: 0.0,
+            smoothing_length: 1.3 * dp * (1.0 + 0.1 * jitter[(k * 11 + 2) % jitter.len()].abs()),
+            kind: ParticleKind::Fluid,
+        });
+    }
+    set
+}
+
+fn total_momentum_rate<const D: usize>(mut m: Box<dyn ForceModel<D>>, mut p: ParticleSet<D>) -> (Real, Real) {
+    m.initialise(&mut p).unwrap();
+    m.evaluate(&mut p, 0.0, false).unwrap();
+    let d = m.derivatives();
+    let mut total = Vector::<D>::zeros();
+    let mut scale: Real = 0.0;
+    for i in 0..p.len() {
+        total += d.accel[i] * p.masses()[i];
+        scale = scale.max((d.accel[i] * p.masses()[i]).norm());
+    }
+    (total.norm(), scale)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// Pressure and viscous forces are pairwise antisymmetric (h_ij symmetric), so without
+    /// gravity the total momentum rate vanishes to round-off, even with varied h.
+    #[test]
+    fn momentum_is_conserved(jitter in proptest::collection::vec(-1.0f64..1.0, 64)) {
+        let g2 = Vector::<2>::zeros();
+        let (t, s) = total_momentum_rate(model(WendlandC2, Monaghan1992 { alpha: 0.1, beta: 0.2 }, NoDiffusion, g2), cloud::<2>(&jitter, 9));
+        prop_assert!(t <= 1e-12 * s.max(1e-30), "2D artificial: {t} vs {s}");
+        let (t, s) = total_momentum_rate(model(CubicSpline, LoShao2002 { nu: 1e-3 }, MolteniColagrossi2009 { delta: 0.1, c0: 20.0 }, g2), cloud::<2>(&jitter, 9));
+        prop_assert!(t <= 1e-12 * s.max(1e-30), "2D laminar: {t} vs {s}");
+        let g3 = Vector::<3>::zeros();
+        let (t, s) = total_momentum_rate(model(WendlandC2, Monaghan1992 { alpha: 0.1, beta: 0.0 }, NoDiffusion, g3), cloud::<3>(&jitter, 5));
+        prop_assert!(t <= 1e-12 * s.max(1e-30), "3D: {t} vs {s}");
+    }
+}
+
+/// A particle with no neighbours falls freely: both integrators are exact for constant
+/// acceleration (to round-off).
+#[test]
+fn free_fall_is_exact() {
+    let g = Vector::<2>::new(0.0, -9.81);
+    let integrators: Vec<Box<dyn Integrator<2>>> =
+        vec![Box::new(Verlet::new(40).unwrap()), Box::new(Symplectic::new())];
+    for integrator in integrators {
+        let name = integrator.name();
+        let mut p = ParticleSet::<2>::new();
+        p.push(NewParticle {
+            position: Vector::<2>::new(0.0, 100.0),
+            velocity: Vector::<2>::new(1.0, 0.0),
+            mass: 0.1,
+            density: 1000.0,
+            pressure: 0.0,
+            smoothing_length: 0.013,
+            kind: ParticleKind::Fluid,
+        });
+        let limits = Limits {
+            domain_min: Vector::<2>::new(-10.0, -10.0),
+            domain_max: Vector::<2>::new(10.0, 200.0),
+            density_min: 900.0,
+            density_max: 1100.0,
+        };
+        let m = model(WendlandC2, Monaghan1992 { alpha: 0.1, beta: 0.0 }, NoDiffusion, g);
+        let mut s = Solver::new(p, m, integrator, limits, 10).unwrap();
+        for _ in 0..500 {
+            s.step().unwrap();
+        }
+        let t = s.time();
+        let x = s.particles().positions()[0];
+        let v = s.particles().velocities()[0];
+        let exact_y = 100.0 - 0.5 * 9.81 * t * t;
+        assert!((x.x - t).abs() < 1e-10, "{name}: x {} vs {t}", x.x);
+        assert!((x.y - exact_y).abs() < 1e-9, "{name}: y {} vs {exact_y}", x.y);
+        assert!((v.y + 9.81 * t).abs() < 1e-9, "{name}: vy {} vs {}", v.y, -9.81 * t);
+        assert_eq!(s.particles().densities()[0], 1000.0, "{name}: density of a lone particle changed");
+    }
+}
