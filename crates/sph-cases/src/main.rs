@@ -1,1 +1,108 @@
-fn main() {}
+//! `sph-cases`: run naval-sph cases from RON case files.
+
+use clap::{Parser, Subcommand};
+use sph_cases::run::{run_file, RunOptions};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "sph-cases", version, about = "Weakly compressible SPH for free-surface naval flows")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a case file.
+    Run {
+        /// The case file (RON), e.g. cases/dam_break_2d.ron.
+        case: PathBuf,
+        /// Output folder (default: out/<case name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override the case's end time, s.
+        #[arg(long)]
+        end_time: Option<f64>,
+        /// Stop after this many steps.
+        #[arg(long)]
+        max_steps: Option<u64>,
+        /// Do not write VTK snapshots.
+        #[arg(long)]
+        no_vtk: bool,
+        /// Hide the progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run { case, out, end_time, max_steps, no_vtk, quiet, threads } => {
+            if let Some(n) = threads {
+                if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
+                    eprintln!("error: cannot start {n} threads: {e}");
+                    return ExitCode::FAILURE;
+                }
+            }
+            let name = match sph_cases::case::Case::from_file(&case) {
+                Ok(c) => c.name,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::FAILURE;
+                }
+            };
+            let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(&name));
+            let opts = RunOptions {
+                out_dir: out_dir.clone(),
+                progress: !quiet,
+                max_steps,
+                end_time,
+                write_vtk: !no_vtk,
+            };
+            eprintln!("case {} -> {}", case.display(), out_dir.display());
+            match run_file(&case, &opts) {
+                Ok(r) => {
+                    println!("{}", r.description);
+                    println!(
+                        "particles: {} fluid + {} wall ({} layers), h = {:.4e} m, c0 = {:.3} m/s, equivalent viscosity {:.3e} m^2/s",
+                        r.info.fluid, r.info.boundary, r.info.wall_layers, r.info.h, r.info.c0, r.info.nu_equivalent
+                    );
+                    println!(
+                        "steps: {}, simulated {:.4} s in {:.2} s wall-clock",
+                        r.steps, r.time, r.wall_seconds
+                    );
+                    if let Some(f) = &r.front {
+                        println!(
+                            "front vs Martin & Moyce: mean relative error {:.2}% (max {:.2}%, {} points); \
+                             surge speed dZ/dT {:.3} (experiment {:.3})",
+                            100.0 * f.mean_relative,
+                            100.0 * f.max_relative,
+                            f.points,
+                            f.speed_simulated,
+                            f.speed_reference
+                        );
+                    }
+                    if let Some(bins) = &r.hydrostatic {
+                        let worst = bins
+                            .iter()
+                            .map(|b| (b.p_mean - b.p_exact).abs() / b.p_exact.max(1e-300))
+                            .fold(0.0, f64::max);
+                        println!("hydrostatic pressure: worst bin relative error {:.2}%", 100.0 * worst);
+                    }
+                    println!("throughput: {:.3e} particle-steps/s", r.throughput);
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    eprintln!("output written so far is in {}", out_dir.display());
+                    ExitCode::FAILURE
+                }
+            }
+        }
+    }
+}

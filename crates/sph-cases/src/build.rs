@@ -1,0 +1,237 @@
+//! From a validated [`Case`] to particles and a ready [`Solver`]: the one place where the
+//! concrete kernel, viscosity, density diffusion, boundary model and integrator are chosen.
+
+use crate::case::{
+    BoundaryName, Case, DiffusionConfig, EosConfig, IntegratorConfig, KernelName, ViscosityConfig,
+};
+use crate::geometry::{fill_box, tank_walls};
+use crate::CaseError;
+use sph_boundary::{BoundaryModel, DalrympleKnio2001};
+use sph_core::{EquationOfState, LinearEos, NewParticle, ParticleKind, ParticleSet, Real, Tait, Vector};
+use sph_kernels::{CubicSpline, Kernel, QuinticSpline, WendlandC2};
+use sph_solver::diffusion::{DensityDiffusion, Fourtakas2019, MolteniColagrossi2009, NoDiffusion};
+use sph_solver::integrator::{Integrator, Symplectic, Verlet};
+use sph_solver::viscosity::{LoShao2002, Monaghan1992, Morris1997, Viscosity};
+use sph_solver::{ForceModel, Limits, PhysicsParams, Solver, Wcsph};
+
+/// Facts about a built case, for the log and the notes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BuildInfo {
+    /// Fluid particles.
+    pub fluid: usize,
+    /// Wall particles.
+    pub boundary: usize,
+    /// Wall layers used.
+    pub wall_layers: usize,
+    /// Smoothing length, m.
+    pub h: Real,
+    /// Speed of sound, m/s.
+    pub c0: Real,
+    /// Kinematic viscosity the viscosity model amounts to, m^2/s.
+    pub nu_equivalent: Real,
+}
+
+fn vec_of<const D: usize>(v: &[Real]) -> Vector<D> {
+    Vector::<D>::from_fn(|k, _| v[k])
+}
+
+/// The support radius of the case's kernel in units of h.
+pub fn kernel_support(k: KernelName) -> Real {
+    match k {
+        KernelName::CubicSpline => <CubicSpline as Kernel<2>>::SUPPORT,
+        KernelName::WendlandC2 => <WendlandC2 as Kernel<2>>::SUPPORT,
+        KernelName::QuinticSpline => <QuinticSpline as Kernel<2>>::SUPPORT,
+    }
+}
+
+/// Wall layers: as given, or enough to cover the kernel support.
+pub fn wall_layers(case: &Case) -> usize {
+    case.geometry
+        .wall_layers
+        .unwrap_or_else(|| (kernel_support(case.kernel) * case.h_over_dp - 1e-9).ceil() as usize)
+}
+
+/// The equation of state of the case.
+pub fn eos(case: &Case) -> Result<Box<dyn EquationOfState>, CaseError> {
+    let c0 = case.sound_speed();
+    let e: Box<dyn EquationOfState> = match case.eos {
+        EosConfig::Tait { gamma, .. } => Box::new(
+            Tait::new(case.rho0, c0, gamma)
+                .map_err(|e| CaseError::invalid("eos", e, "valid Tait parameters"))?,
+        ),
+        EosConfig::Linear { .. } => Box::new(
+            LinearEos::new(case.rho0, c0)
+                .map_err(|e| CaseError::invalid("eos", e, "valid linear EOS parameters"))?,
+        ),
+    };
+    Ok(e)
+}
+
+/// Lays out the particles of the case: fluid blocks at rest with hydrostatic density under
+/// their own top, and tank walls (hydrostatic under a block, rho0 elsewhere).
+pub fn particles<const D: usize>(case: &Case, eos: &dyn EquationOfState) -> ParticleSet<D> {
+    let dp = case.dp;
+    let h = case.h();
+    let g = case.gravity_magnitude();
+    let mass = case.rho0 * dp.powi(D as i32);
+    let geo = &case.geometry;
+    let layers = wall_layers(case);
+    let mut set = ParticleSet::<D>::new();
+    let up = D - 1;
+    for block in &geo.fluid {
+        let (lo, hi) = (vec_of::<D>(&block.min), vec_of::<D>(&block.max));
+        for x in fill_box(&lo, &hi, dp) {
+            let p = case.rho0 * g * (hi[up] - x[up]);
+            let rho = eos.density(p);
+            set.push(NewParticle {
+                position: x,
+                velocity: Vector::<D>::zeros(),
+                mass,
+                density: rho,
+                pressure: p,
+                smoothing_length: h,
+                kind: ParticleKind::Fluid,
+            });
+        }
+    }
+    let (tmin, tmax) = (vec_of::<D>(&geo.tank_min), vec_of::<D>(&geo.tank_max));
+    let reach = layers as Real * dp;
+    for x in tank_walls(&tmin, &tmax, dp, layers, geo.closed_top) {
+        let mut p: Real = 0.0;
+        for block in &geo.fluid {
+            let under = (0..up).all(|k| x[k] >= block.min[k] - reach && x[k] <= block.max[k] + reach);
+            if under && x[up] < block.max[up] {
+                p = p.max(case.rho0 * g * (block.max[up] - x[up]));
+            }
+        }
+        set.push(NewParticle {
+            position: x,
+            velocity: Vector::<D>::zeros(),
+            mass,
+            density: eos.density(p),
+            pressure: p,
+            smoothing_length: h,
+            kind: ParticleKind::Boundary,
+        });
+    }
+    set
+}
+
+/// The domain a healthy run stays in: the tank and its walls, with room above an open top
+/// for splashes as high as the tank again.
+pub fn limits<const D: usize>(case: &Case) -> Limits<D> {
+    let geo = &case.geometry;
+    let margin = (wall_layers(case) + 1) as Real * case.dp;
+    let mut lo = vec_of::<D>(&geo.tank_min);
+    let mut hi = vec_of::<D>(&geo.tank_max);
+    let height = hi[D - 1] - lo[D - 1];
+    for k in 0..D {
+        lo[k] -= margin;
+        hi[k] += margin;
+    }
+    if !geo.closed_top {
+        hi[D - 1] += height;
+    }
+    Limits {
+        domain_min: lo,
+        domain_max: hi,
+        density_min: case.density_band.0 * case.rho0,
+        density_max: case.density_band.1 * case.rho0,
+    }
+}
+
+/// Builds the solver of a validated case; also returns facts for the log.
+pub fn solver<const D: usize>(case: &Case) -> Result<(Solver<D>, BuildInfo), CaseError> {
+    let eos = eos(case)?;
+    let particles = particles::<D>(case, &*eos);
+    let params =
+        PhysicsParams { gravity: vec_of::<D>(&case.gravity), xsph_epsilon: case.xsph_epsilon, cfl: case.cfl };
+    let c0 = case.sound_speed();
+    let (model, nu_equivalent) = with_kernel::<D>(case, eos, params)?;
+    let integrator: Box<dyn Integrator<D>> = match case.integrator {
+        IntegratorConfig::Verlet { corrector_every } => Box::new(Verlet::new(corrector_every)?),
+        IntegratorConfig::Symplectic => Box::new(Symplectic::new()),
+    };
+    let info = BuildInfo {
+        fluid: particles.count(ParticleKind::Fluid),
+        boundary: particles.count(ParticleKind::Boundary),
+        wall_layers: wall_layers(case),
+        h: case.h(),
+        c0,
+        nu_equivalent,
+    };
+    let solver = Solver::new(particles, model, integrator, limits::<D>(case), case.reorder_every)?;
+    Ok((solver, info))
+}
+
+type Model<const D: usize> = (Box<dyn ForceModel<D>>, Real);
+
+fn with_kernel<const D: usize>(
+    case: &Case,
+    eos: Box<dyn EquationOfState>,
+    params: PhysicsParams<D>,
+) -> Result<Model<D>, CaseError> {
+    match case.kernel {
+        KernelName::CubicSpline => with_viscosity(case, CubicSpline, eos, params),
+        KernelName::WendlandC2 => with_viscosity(case, WendlandC2, eos, params),
+        KernelName::QuinticSpline => with_viscosity(case, QuinticSpline, eos, params),
+    }
+}
+
+fn with_viscosity<const D: usize, K: Kernel<D>>(
+    case: &Case,
+    k: K,
+    eos: Box<dyn EquationOfState>,
+    params: PhysicsParams<D>,
+) -> Result<Model<D>, CaseError> {
+    match case.viscosity {
+        ViscosityConfig::Artificial { alpha, beta } => {
+            with_diffusion(case, k, Monaghan1992 { alpha, beta }, eos, params)
+        }
+        ViscosityConfig::LoShao { nu } => with_diffusion(case, k, LoShao2002 { nu }, eos, params),
+        ViscosityConfig::Morris { nu } => with_diffusion(case, k, Morris1997 { nu }, eos, params),
+    }
+}
+
+fn with_diffusion<const D: usize, K: Kernel<D>, V: Viscosity<D>>(
+    case: &Case,
+    k: K,
+    v: V,
+    eos: Box<dyn EquationOfState>,
+    params: PhysicsParams<D>,
+) -> Result<Model<D>, CaseError> {
+    let c0 = case.sound_speed();
+    match case.density_diffusion {
+        DiffusionConfig::None => finish(case, k, v, NoDiffusion, eos, params),
+        DiffusionConfig::Molteni { delta } => {
+            finish(case, k, v, MolteniColagrossi2009 { delta, c0 }, eos, params)
+        }
+        DiffusionConfig::Fourtakas { delta } => {
+            let EosConfig::Tait { gamma, .. } = case.eos else {
+                return Err(CaseError::invalid(
+                    "density_diffusion",
+                    "Fourtakas",
+                    "Fourtakas needs eos: Tait",
+                ));
+            };
+            let b = c0 * c0 * case.rho0 / gamma;
+            let dd = Fourtakas2019::new(delta, c0, case.rho0, b, gamma, params.gravity);
+            finish(case, k, v, dd, eos, params)
+        }
+    }
+}
+
+fn finish<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>>(
+    case: &Case,
+    k: K,
+    v: V,
+    dd: Dd,
+    eos: Box<dyn EquationOfState>,
+    params: PhysicsParams<D>,
+) -> Result<Model<D>, CaseError> {
+    let boundary: Box<dyn BoundaryModel<D, K>> = match case.boundary {
+        BoundaryName::Dynamic => Box::new(DalrympleKnio2001),
+    };
+    let nu = v.equivalent_kinematic_viscosity(case.h(), case.sound_speed());
+    Ok((Box::new(Wcsph::new(k, v, dd, eos, boundary, params)?), nu))
+}

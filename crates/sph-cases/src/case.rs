@@ -1,0 +1,482 @@
+//! The case file: a RON description of one run, validated before the run starts.
+//!
+//! Every field is required unless its doc says what the default is; unknown fields are
+//! refused. Units are SI (m, s, kg, Pa). Vectors have one component per dimension.
+
+use crate::CaseError;
+use serde::Deserialize;
+use sph_core::Real;
+use std::path::Path;
+
+/// A case file.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    /// Short name (used for the default output folder).
+    pub name: String,
+    /// What the case is and where its set-up comes from.
+    #[serde(default)]
+    pub description: String,
+    /// Number of dimensions: 2 or 3.
+    pub dimension: usize,
+    /// Initial particle spacing dp, m (> 0).
+    pub dp: Real,
+    /// Smoothing length as a multiple of dp, h = h_over_dp * dp (in [0.5, 3]).
+    pub h_over_dp: Real,
+    /// Rest density rho0, kg/m^3 (> 0).
+    pub rho0: Real,
+    /// Gravitational acceleration, m/s^2 (one component per dimension).
+    pub gravity: Vec<Real>,
+    /// Smoothing kernel.
+    pub kernel: KernelName,
+    /// Equation of state.
+    pub eos: EosConfig,
+    /// Viscosity model.
+    pub viscosity: ViscosityConfig,
+    /// Density diffusion (delta-SPH) term.
+    pub density_diffusion: DiffusionConfig,
+    /// XSPH coefficient epsilon, in [0, 1].
+    pub xsph_epsilon: Real,
+    /// Wall model.
+    pub boundary: BoundaryName,
+    /// Time integrator.
+    pub integrator: IntegratorConfig,
+    /// CFL number, in (0, 1].
+    pub cfl: Real,
+    /// Simulated time to run, s (> 0).
+    pub end_time: Real,
+    /// Interval between VTK snapshots, s (> 0).
+    pub output_interval: Real,
+    /// Interval between rows of diagnostics.csv and gauges.csv, s (> 0).
+    pub diagnostics_interval: Real,
+    /// Reorder particles by cell every this many steps (default 20; 0: never).
+    #[serde(default = "default_reorder")]
+    pub reorder_every: u64,
+    /// Admissible fluid density band as fractions of rho0 (default (0.8, 1.25)); a run whose
+    /// fluid leaves it stops as unstable.
+    #[serde(default = "default_band")]
+    pub density_band: (Real, Real),
+    /// Tank and fluid.
+    pub geometry: Geometry,
+    /// Water-level gauges (default none).
+    #[serde(default)]
+    pub gauges: Vec<Gauge>,
+    /// Track the dam-break front (default none).
+    #[serde(default)]
+    pub front: Option<Front>,
+    /// Validation metric to plot and report against reference data (default none).
+    #[serde(default)]
+    pub validation: Option<Validation>,
+}
+
+fn default_reorder() -> u64 {
+    20
+}
+
+fn default_band() -> (Real, Real) {
+    (0.8, 1.25)
+}
+
+/// Kernel choice.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+pub enum KernelName {
+    /// Cubic spline (Monaghan & Lattanzio 1985), support 2h.
+    CubicSpline,
+    /// Wendland C2, support 2h.
+    WendlandC2,
+    /// Quintic spline (Morris 1996), support 3h.
+    QuinticSpline,
+}
+
+/// Equation of state.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum EosConfig {
+    /// Tait: p = B[(rho/rho0)^gamma - 1], B = c0^2 rho0/gamma.
+    Tait {
+        /// Exponent gamma (> 0; 7 for water).
+        gamma: Real,
+        /// Speed of sound c0.
+        sound_speed: SoundSpeed,
+    },
+    /// Linear: p = c0^2 (rho - rho0).
+    Linear {
+        /// Speed of sound c0.
+        sound_speed: SoundSpeed,
+    },
+}
+
+/// How c0 is chosen. The rule: c0 at least ten times the largest flow speed keeps the Mach
+/// number below 0.1 and density variations near 1%.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+pub enum SoundSpeed {
+    /// c0 given directly, m/s.
+    Fixed(Real),
+    /// c0 = factor * speed (factor >= 10 for Mach <= 0.1; speed the largest flow speed, m/s).
+    TimesFlowSpeed(Real, Real),
+    /// c0 = factor * sqrt(|g| * height), height in m (for a dam break of height H the front
+    /// speed is near sqrt(2 g H), so height = 2H and factor 10 gives Mach 0.1).
+    TimesGravitySpeed(Real, Real),
+}
+
+/// Viscosity model.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum ViscosityConfig {
+    /// Monaghan (1992) artificial viscosity.
+    Artificial {
+        /// Linear coefficient (>= 0).
+        alpha: Real,
+        /// Quadratic coefficient (>= 0).
+        beta: Real,
+    },
+    /// Laminar viscosity of Lo & Shao (2002).
+    LoShao {
+        /// Kinematic viscosity, m^2/s (> 0).
+        nu: Real,
+    },
+    /// Laminar viscosity of Morris et al. (1997).
+    Morris {
+        /// Kinematic viscosity, m^2/s (> 0).
+        nu: Real,
+    },
+}
+
+/// Density diffusion.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum DiffusionConfig {
+    /// No diffusion term.
+    None,
+    /// Molteni & Colagrossi (2009).
+    Molteni {
+        /// Coefficient delta, in [0, 1] (0.1 is usual).
+        delta: Real,
+    },
+    /// Fourtakas et al. (2019), Tait EOS only.
+    Fourtakas {
+        /// Coefficient delta, in [0, 1] (0.1 is usual).
+        delta: Real,
+    },
+}
+
+/// Wall model.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+pub enum BoundaryName {
+    /// Dalrymple & Knio (2001) dynamic boundary particles.
+    Dynamic,
+}
+
+/// Time integrator.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum IntegratorConfig {
+    /// Verlet with a corrective step every `corrector_every` steps (DualSPHysics: 40).
+    Verlet {
+        /// Steps between corrective steps (>= 1).
+        corrector_every: u32,
+    },
+    /// Symplectic predictor-corrector.
+    Symplectic,
+}
+
+/// A rectangular tank with walls of fixed particles, and blocks of fluid inside it.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Geometry {
+    /// Inner lower corner of the tank (the wall surfaces), m.
+    pub tank_min: Vec<Real>,
+    /// Inner upper corner of the tank, m.
+    pub tank_max: Vec<Real>,
+    /// Whether the tank has a lid (default false).
+    #[serde(default)]
+    pub closed_top: bool,
+    /// Layers of wall particles (default: enough to cover the kernel support).
+    #[serde(default)]
+    pub wall_layers: Option<usize>,
+    /// Fluid blocks, each filled on the lattice of spacing dp, at rest with hydrostatic
+    /// density under its own top.
+    pub fluid: Vec<FluidBlock>,
+}
+
+/// A box of fluid.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FluidBlock {
+    /// Lower corner, m.
+    pub min: Vec<Real>,
+    /// Upper corner, m.
+    pub max: Vec<Real>,
+}
+
+/// A water-level gauge.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Gauge {
+    /// Column name in gauges.csv.
+    pub name: String,
+    /// Horizontal position (D - 1 components), m.
+    pub position: Vec<Real>,
+}
+
+/// Dam-break front tracking along x.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Front {
+    /// x of the wall behind the column, m.
+    pub wall_x: Real,
+}
+
+/// A validation metric computed after the run.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum Validation {
+    /// Front position Z = x/a against T = t sqrt(2 g / a) (Martin & Moyce 1952).
+    DamBreakFront {
+        /// Reference CSV (T, Z), relative to the case file.
+        reference: String,
+        /// Column base a, m.
+        column_width: Real,
+        /// Range of T over which the mean relative error is taken.
+        t_range: (Real, Real),
+    },
+    /// Hydrostatic pressure profile of a tank at rest.
+    Hydrostatic,
+}
+
+impl Case {
+    /// Reads and validates a case file.
+    pub fn from_file(path: &Path) -> Result<Self, CaseError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| CaseError::Io { path: path.display().to_string(), source: e })?;
+        Self::from_ron(&text).map_err(|e| match e {
+            CaseError::Parse(m) => CaseError::Parse(format!("{}: {m}", path.display())),
+            other => other,
+        })
+    }
+
+    /// Parses and validates a case from RON text.
+    pub fn from_ron(text: &str) -> Result<Self, CaseError> {
+        let case: Case = ron::from_str(text).map_err(|e| CaseError::Parse(describe_parse_error(text, &e)))?;
+        case.validate()?;
+        Ok(case)
+    }
+
+    /// Smoothing length h, m.
+    pub fn h(&self) -> Real {
+        self.h_over_dp * self.dp
+    }
+
+    /// |g|, m/s^2.
+    pub fn gravity_magnitude(&self) -> Real {
+        self.gravity.iter().map(|g| g * g).sum::<Real>().sqrt()
+    }
+
+    /// The speed of sound c0, m/s.
+    pub fn sound_speed(&self) -> Real {
+        let s = match self.eos {
+            EosConfig::Tait { sound_speed, .. } | EosConfig::Linear { sound_speed } => sound_speed,
+        };
+        match s {
+            SoundSpeed::Fixed(c) => c,
+            SoundSpeed::TimesFlowSpeed(f, u) => f * u,
+            SoundSpeed::TimesGravitySpeed(f, h) => f * (self.gravity_magnitude() * h).sqrt(),
+        }
+    }
+
+    /// Checks every field's range; the error names the field, the value and what is allowed.
+    pub fn validate(&self) -> Result<(), CaseError> {
+        let d = self.dimension;
+        if d != 2 && d != 3 {
+            return Err(CaseError::invalid("dimension", d, "2 or 3"));
+        }
+        positive("dp", self.dp)?;
+        if !(self.h_over_dp >= 0.5 && self.h_over_dp <= 3.0) {
+            return Err(CaseError::invalid("h_over_dp", self.h_over_dp, "a number in [0.5, 3]"));
+        }
+        positive("rho0", self.rho0)?;
+        vector("gravity", &self.gravity, d)?;
+        let c0 = self.sound_speed();
+        let c0_field = match self.eos {
+            EosConfig::Tait { gamma, .. } => {
+                positive("eos.gamma", gamma)?;
+                "eos.sound_speed"
+            }
+            EosConfig::Linear { .. } => "eos.sound_speed",
+        };
+        positive(c0_field, c0)?;
+        match self.viscosity {
+            ViscosityConfig::Artificial { alpha, beta } => {
+                non_negative("viscosity.alpha", alpha)?;
+                non_negative("viscosity.beta", beta)?;
+            }
+            ViscosityConfig::LoShao { nu } | ViscosityConfig::Morris { nu } => positive("viscosity.nu", nu)?,
+        }
+        match self.density_diffusion {
+            DiffusionConfig::None => {}
+            DiffusionConfig::Molteni { delta } | DiffusionConfig::Fourtakas { delta } => {
+                unit("density_diffusion.delta", delta, "a number in [0, 1]")?
+            }
+        }
+        if matches!(self.density_diffusion, DiffusionConfig::Fourtakas { .. })
+            && !matches!(self.eos, EosConfig::Tait { .. })
+        {
+            return Err(CaseError::invalid("density_diffusion", "Fourtakas", "Fourtakas needs eos: Tait"));
+        }
+        unit("xsph_epsilon", self.xsph_epsilon, "a number in [0, 1]")?;
+        if let IntegratorConfig::Verlet { corrector_every } = self.integrator {
+            if corrector_every == 0 {
+                return Err(CaseError::invalid("integrator.corrector_every", 0, "an integer >= 1"));
+            }
+        }
+        if !(self.cfl > 0.0 && self.cfl <= 1.0) {
+            return Err(CaseError::invalid("cfl", self.cfl, "a number in (0, 1]"));
+        }
+        positive("end_time", self.end_time)?;
+        positive("output_interval", self.output_interval)?;
+        positive("diagnostics_interval", self.diagnostics_interval)?;
+        let (lo, hi) = self.density_band;
+        if !(lo > 0.0 && lo < 1.0 && hi > 1.0 && hi.is_finite()) {
+            return Err(CaseError::invalid(
+                "density_band",
+                format!("({lo}, {hi})"),
+                "(low, high) with 0 < low < 1 < high, as fractions of rho0",
+            ));
+        }
+        self.validate_geometry()?;
+        for (k, g) in self.gauges.iter().enumerate() {
+            vector(&format!("gauges[{k}].position"), &g.position, d - 1)?;
+            if g.name.is_empty() || g.name.contains(',') {
+                return Err(CaseError::invalid(
+                    format!("gauges[{k}].name"),
+                    format!("{:?}", g.name),
+                    "a non-empty name without commas",
+                ));
+            }
+        }
+        if let Some(Validation::DamBreakFront { column_width, t_range, .. }) = &self.validation {
+            positive("validation.column_width", *column_width)?;
+            if !(t_range.0 >= 0.0 && t_range.1 > t_range.0) {
+                return Err(CaseError::invalid(
+                    "validation.t_range",
+                    format!("{t_range:?}"),
+                    "(start, end) with 0 <= start < end",
+                ));
+            }
+            if self.front.is_none() {
+                return Err(CaseError::invalid("front", "None", "a front is required by DamBreakFront"));
+            }
+        }
+        Ok(())
+    }
+
+    fn validate_geometry(&self) -> Result<(), CaseError> {
+        let d = self.dimension;
+        let g = &self.geometry;
+        vector("geometry.tank_min", &g.tank_min, d)?;
+        vector("geometry.tank_max", &g.tank_max, d)?;
+        for k in 0..d {
+            if g.tank_max[k] - g.tank_min[k] < 2.0 * self.dp {
+                return Err(CaseError::invalid(
+                    format!("geometry.tank_max[{k}]"),
+                    g.tank_max[k],
+                    "at least 2 dp above geometry.tank_min in every axis",
+                ));
+            }
+        }
+        if let Some(l) = g.wall_layers {
+            if !(1..=12).contains(&l) {
+                return Err(CaseError::invalid("geometry.wall_layers", l, "an integer in 1..=12"));
+            }
+        }
+        if g.fluid.is_empty() {
+            return Err(CaseError::invalid("geometry.fluid", "[]", "at least one fluid block"));
+        }
+        let eps = 1e-9 * self.dp;
+        for (b, block) in g.fluid.iter().enumerate() {
+            vector(&format!("geometry.fluid[{b}].min"), &block.min, d)?;
+            vector(&format!("geometry.fluid[{b}].max"), &block.max, d)?;
+            for k in 0..d {
+                if block.max[k] - block.min[k] < self.dp - eps {
+                    return Err(CaseError::invalid(
+                        format!("geometry.fluid[{b}].max[{k}]"),
+                        block.max[k],
+                        "at least dp above the block's min",
+                    ));
+                }
+                if block.min[k] < g.tank_min[k] - eps {
+                    return Err(CaseError::invalid(
+                        format!("geometry.fluid[{b}].min[{k}]"),
+                        block.min[k],
+                        "fluid inside the tank: >= geometry.tank_min",
+                    ));
+                }
+                if block.max[k] > g.tank_max[k] + eps {
+                    return Err(CaseError::invalid(
+                        format!("geometry.fluid[{b}].max[{k}]"),
+                        block.max[k],
+                        "fluid inside the tank: <= geometry.tank_max",
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Names the field and quotes the text at the position of a RON error.
+fn describe_parse_error(text: &str, e: &ron::error::SpannedError) -> String {
+    let line = text.lines().nth(e.position.line.saturating_sub(1)).unwrap_or("").trim();
+    let field = line
+        .split(':')
+        .next()
+        .filter(|f| !f.is_empty() && f.chars().all(|c| c.is_alphanumeric() || c == '_'));
+    match field {
+        Some(f) => format!("line {}, field `{f}`: {} (found `{line}`)", e.position.line, e.code),
+        None => format!("line {}: {} (found `{line}`)", e.position.line, e.code),
+    }
+}
+
+fn positive(field: &str, v: Real) -> Result<(), CaseError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(CaseError::invalid(field, v, "a finite number > 0"))
+    }
+}
+
+fn non_negative(field: &str, v: Real) -> Result<(), CaseError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(CaseError::invalid(field, v, "a finite number >= 0"))
+    }
+}
+
+fn unit(field: &str, v: Real, allowed: &'static str) -> Result<(), CaseError> {
+    if (0.0..=1.0).contains(&v) {
+        Ok(())
+    } else {
+        Err(CaseError::invalid(field, v, allowed))
+    }
+}
+
+fn vector(field: &str, v: &[Real], len: usize) -> Result<(), CaseError> {
+    if v.len() != len {
+        return Err(CaseError::invalid(
+            field.to_string(),
+            format!("{v:?}"),
+            if len == 1 {
+                "1 component"
+            } else if len == 2 {
+                "2 components"
+            } else {
+                "3 components"
+            },
+        ));
+    }
+    if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+        return Err(CaseError::invalid(field, x, "finite components"));
+    }
+    Ok(())
+}

@@ -1,0 +1,88 @@
+//! Geometry builder: fills boxes with particles on a lattice of spacing dp and lays wall
+//! particles in layers outside the wall surfaces.
+//!
+//! Lattice convention: a box [min, max] holds the points min + (k + 1/2) dp, so each particle
+//! owns a cell of volume dp^D and the particle nearest a wall sits dp/2 from its surface.
+//! Wall particles continue the same lattice outwards, at dp/2, 3dp/2, ... behind the surface.
+
+use sph_core::{Real, Vector};
+
+/// Number of lattice points along an axis of length `len` (m) at spacing `dp` (m).
+fn count(len: Real, dp: Real) -> usize {
+    ((len / dp) + 1e-6).floor().max(0.0) as usize
+}
+
+/// Lattice points of the box [min, max] (m), at spacing dp (m), in x-fastest order.
+pub fn fill_box<const D: usize>(min: &Vector<D>, max: &Vector<D>, dp: Real) -> Vec<Vector<D>> {
+    let n: [usize; D] = std::array::from_fn(|k| count(max[k] - min[k], dp));
+    let total: usize = n.iter().product();
+    let mut out = Vec::with_capacity(total);
+    let mut idx = [0usize; D];
+    for _ in 0..total {
+        out.push(Vector::<D>::from_fn(|k, _| min[k] + (idx[k] as Real + 0.5) * dp));
+        for k in 0..D {
+            idx[k] += 1;
+            if idx[k] < n[k] {
+                break;
+            }
+            idx[k] = 0;
+        }
+    }
+    out
+}
+
+/// Wall particles of a rectangular tank with inner corners `min`, `max` (m): `layers` layers
+/// behind the floor, the side walls and, if `closed_top`, the lid. The last axis is vertical.
+/// Side walls reach up to `max`. Corners are filled.
+pub fn tank_walls<const D: usize>(
+    min: &Vector<D>,
+    max: &Vector<D>,
+    dp: Real,
+    layers: usize,
+    closed_top: bool,
+) -> Vec<Vector<D>> {
+    let t = layers as Real * dp;
+    let mut lo = *min;
+    let mut hi = *max;
+    for k in 0..D {
+        lo[k] -= t;
+        hi[k] += t;
+    }
+    if !closed_top {
+        hi[D - 1] = max[D - 1];
+    }
+    let tol = 1e-9 * dp;
+    fill_box(&lo, &hi, dp)
+        .into_iter()
+        .filter(|x| (0..D).any(|k| x[k] < min[k] - tol || x[k] > max[k] + tol))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn box_fill_counts_and_offsets() {
+        let p = fill_box(&Vector::<2>::new(0.0, 0.0), &Vector::<2>::new(1.0, 0.5), 0.1);
+        assert_eq!(p.len(), 50);
+        assert!((p[0] - Vector::<2>::new(0.05, 0.05)).norm() < 1e-12);
+        assert!(p.iter().all(|x| x.x > 0.0 && x.x < 1.0 && x.y > 0.0 && x.y < 0.5));
+    }
+
+    #[test]
+    fn walls_surround_the_tank_without_overlap() {
+        let (min, max, dp) = (Vector::<2>::new(0.0, 0.0), Vector::<2>::new(1.0, 0.6), 0.1);
+        let w = tank_walls(&min, &max, dp, 3, false);
+        // 3 layers below (16 wide incl. corners) + 2 side walls of 3 x 6.
+        assert_eq!(w.len(), 16 * 3 + 2 * 3 * 6);
+        let fluid = fill_box(&min, &max, dp);
+        for x in &w {
+            assert!(fluid.iter().all(|f| (f - x).norm() > 0.5 * dp));
+        }
+        let closed = tank_walls(&min, &max, dp, 2, true);
+        assert_eq!(closed.len(), 14 * 10 - 10 * 6);
+        let w3 = tank_walls(&Vector::<3>::zeros(), &Vector::<3>::new(0.4, 0.3, 0.2), 0.1, 1, false);
+        assert_eq!(w3.len(), 6 * 5 * 3 - 4 * 3 * 2);
+    }
+}

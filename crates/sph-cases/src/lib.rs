@@ -1,0 +1,69 @@
+//! Case files, geometry builder, run loop and output of naval-sph.
+//!
+//! A [`case::Case`] is read from a RON file and validated before anything runs; [`build`]
+//! turns it into particles and a [`sph_solver::Solver`], choosing the concrete kernel,
+//! viscosity, density diffusion and boundary model once; [`run`] drives the time loop and
+//! writes VTK snapshots, CSV diagnostics and validation plots.
+#![deny(missing_docs)]
+
+pub mod build;
+pub mod case;
+pub mod geometry;
+pub mod output;
+pub mod run;
+pub mod validation;
+
+use thiserror::Error;
+
+/// Errors of the case layer.
+#[derive(Debug, Error)]
+pub enum CaseError {
+    /// The case file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The path.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The case file is not valid RON for the schema (unknown field, wrong type, ...).
+    #[error("case file does not match the schema: {0}")]
+    Parse(String),
+    /// A field is outside its allowed range.
+    #[error("invalid value for `{field}`: {value} (allowed: {allowed})")]
+    Invalid {
+        /// The field, as a path into the case file.
+        field: String,
+        /// The value found.
+        value: String,
+        /// What is allowed.
+        allowed: String,
+    },
+    /// Writing output failed.
+    #[error("output {path}: {message}")]
+    Output {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// The solver refused the set-up or the run went unstable.
+    #[error(transparent)]
+    Solver(#[from] sph_solver::SolverError),
+}
+
+impl CaseError {
+    /// Builds a [`CaseError::Invalid`].
+    pub fn invalid(
+        field: impl Into<String>,
+        value: impl std::fmt::Display,
+        allowed: impl Into<String>,
+    ) -> Self {
+        CaseError::Invalid { field: field.into(), value: value.to_string(), allowed: allowed.into() }
+    }
+
+    /// Builds a [`CaseError::Output`] from an I/O or plotting error.
+    pub fn output(path: &std::path::Path, e: impl std::fmt::Display) -> Self {
+        CaseError::Output { path: path.display().to_string(), message: e.to_string() }
+    }
+}

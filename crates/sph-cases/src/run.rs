@@ -1,0 +1,292 @@
+//! The run loop: steps the solver to the end time, writing snapshots, diagnostics, gauges and
+//! the validation metric. A run that goes unstable stops with the solver's message, after
+//! writing a last snapshot; everything written so far stays readable.
+
+use crate::build::{self, BuildInfo};
+use crate::case::{Case, Validation};
+use crate::output::{self, CsvWriter, PvdSeries, Series};
+use crate::validation::{self, FrontError, PressureBin};
+use crate::CaseError;
+use indicatif::{ProgressBar, ProgressStyle};
+use sph_core::Real;
+use sph_solver::diagnostics::summary;
+use sph_solver::Solver;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// How to run a case.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Output folder (created if missing).
+    pub out_dir: PathBuf,
+    /// Show a progress bar on the terminal.
+    pub progress: bool,
+    /// Stop after this many steps (for smoke tests), whatever the end time.
+    pub max_steps: Option<u64>,
+    /// Override of the case's end time, s.
+    pub end_time: Option<Real>,
+    /// Write VTK snapshots.
+    pub write_vtk: bool,
+}
+
+/// What a finished run reports.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    /// Build facts.
+    pub info: BuildInfo,
+    /// Steps taken.
+    pub steps: u64,
+    /// Simulated time reached, s.
+    pub time: Real,
+    /// Wall-clock time of the time loop, s.
+    pub wall_seconds: Real,
+    /// Particle-steps per second of the time loop (particles summed over steps / wall time).
+    pub throughput: Real,
+    /// Dam-break front error, for cases that define it.
+    pub front: Option<FrontError>,
+    /// Hydrostatic pressure profile at the end, for cases that ask for it.
+    pub hydrostatic: Option<Vec<PressureBin>>,
+    /// One line naming the models.
+    pub description: String,
+}
+
+/// Reads, validates and runs a case file.
+pub fn run_file(path: &Path, opts: &RunOptions) -> Result<RunReport, CaseError> {
+    let case = Case::from_file(path)?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    run_case(&case, dir, opts)
+}
+
+/// Runs a validated case; `case_dir` resolves relative paths in the case.
+pub fn run_case(case: &Case, case_dir: &Path, opts: &RunOptions) -> Result<RunReport, CaseError> {
+    match case.dimension {
+        2 => run_dim::<2>(case, case_dir, opts),
+        3 => run_dim::<3>(case, case_dir, opts),
+        d => Err(CaseError::invalid("dimension", d, "2 or 3")),
+    }
+}
+
+struct Outputs {
+    dir: PathBuf,
+    pvd: Option<PvdSeries>,
+    snapshots: usize,
+    diagnostics: CsvWriter,
+    gauges: Option<CsvWriter>,
+}
+
+impl Outputs {
+    fn snapshot<const D: usize>(&mut self, s: &Solver<D>) -> Result<(), CaseError> {
+        let Some(pvd) = self.pvd.as_mut() else { return Ok(()) };
+        let name = format!("vtk/particles_{:05}.vtu", self.snapshots);
+        let path = self.dir.join(&name);
+        output::write_vtu(&path, s.particles(), s.time()).map_err(|e| CaseError::output(&path, e))?;
+        pvd.add(s.time(), &name).map_err(|e| CaseError::output(pvd.path(), e))?;
+        self.snapshots += 1;
+        Ok(())
+    }
+
+    fn flush(&mut self) -> Result<(), CaseError> {
+        self.diagnostics.flush().map_err(|e| CaseError::output(self.diagnostics.path(), e))?;
+        if let Some(g) = self.gauges.as_mut() {
+            g.flush().map_err(|e| CaseError::output(g.path(), e))?;
+        }
+        Ok(())
+    }
+}
+
+fn run_dim<const D: usize>(case: &Case, case_dir: &Path, opts: &RunOptions) -> Result<RunReport, CaseError> {
+    let (mut solver, info) = build::solver::<D>(case)?;
+    let dir = opts.out_dir.clone();
+    std::fs::create_dir_all(dir.join("vtk")).map_err(|e| CaseError::output(&dir, e))?;
+    let reference = match &case.validation {
+        Some(Validation::DamBreakFront { reference, .. }) => {
+            let path = case_dir.join(reference);
+            let (_, rows) = output::read_reference_csv(&path)
+                .map_err(|e| CaseError::Io { path: path.display().to_string(), source: e })?;
+            Some(rows.into_iter().map(|r| (r[0], r[1])).collect::<Vec<_>>())
+        }
+        _ => None,
+    };
+    let mut header =
+        vec!["t", "dt", "step", "particles", "mass", "kinetic_energy", "rho_min", "rho_max", "speed_max"];
+    if case.front.is_some() {
+        header.push("front_x");
+    }
+    let csv = |name: &str, header: &[&str]| {
+        let path = dir.join(name);
+        CsvWriter::create(&path, header).map_err(|e| CaseError::output(&path, e))
+    };
+    let gauge_names: Vec<&str> =
+        std::iter::once("t").chain(case.gauges.iter().map(|g| g.name.as_str())).collect();
+    let mut out = Outputs {
+        dir: dir.clone(),
+        pvd: if opts.write_vtk {
+            Some(PvdSeries::new(&dir, "particles").map_err(|e| CaseError::output(&dir, e))?)
+        } else {
+            None
+        },
+        snapshots: 0,
+        diagnostics: csv("diagnostics.csv", &header)?,
+        gauges: if case.gauges.is_empty() { None } else { Some(csv("gauges.csv", &gauge_names)?) },
+    };
+    let end_time = opts.end_time.unwrap_or(case.end_time);
+    let floor = case.geometry.tank_min[D - 1];
+    let mut front_series = Vec::new();
+    let mut row = Vec::with_capacity(header.len());
+    let mut gauge_row = Vec::with_capacity(gauge_names.len());
+    let mut diagnose = |s: &Solver<D>, out: &mut Outputs, front_series: &mut Vec<(Real, Real)>| {
+        let sm = summary(s.particles());
+        row.clear();
+        row.extend_from_slice(&[
+            s.time(),
+            s.last_dt(),
+            s.steps() as Real,
+            s.particles().len() as Real,
+            sm.mass,
+            sm.kinetic_energy,
+            sm.rho_min,
+            sm.rho_max,
+            sm.speed_max,
+        ]);
+        if let Some(f) = case.front {
+            let x = validation::front_position(s.particles(), f.wall_x, case.dp);
+            row.push(x);
+            front_series.push((s.time(), x));
+        }
+        out.diagnostics.row(&row).map_err(|e| CaseError::output(out.diagnostics.path(), e))?;
+        if let Some(g) = out.gauges.as_mut() {
+            gauge_row.clear();
+            gauge_row.push(s.time());
+            for gauge in &case.gauges {
+                gauge_row.push(validation::water_height(s.particles(), &gauge.position, floor, case.dp));
+            }
+            g.row(&gauge_row).map_err(|e| CaseError::output(g.path(), e))?;
+        }
+        Ok::<(), CaseError>(())
+    };
+
+    let bar = progress_bar(opts.progress);
+    out.snapshot(&solver)?;
+    diagnose(&solver, &mut out, &mut front_series)?;
+    let mut next_output = case.output_interval;
+    let mut next_diag = case.diagnostics_interval;
+    let mut particle_steps: Real = 0.0;
+    let start = Instant::now();
+    let mut last_draw = Instant::now();
+    let result = loop {
+        if solver.time() >= end_time || opts.max_steps.is_some_and(|m| solver.steps() >= m) {
+            break Ok(());
+        }
+        let n = solver.particles().len() as Real;
+        if let Err(e) = solver.step() {
+            break Err(e);
+        }
+        particle_steps += n;
+        if solver.time() >= next_diag {
+            diagnose(&solver, &mut out, &mut front_series)?;
+            while next_diag <= solver.time() {
+                next_diag += case.diagnostics_interval;
+            }
+        }
+        if solver.time() >= next_output {
+            out.snapshot(&solver)?;
+            while next_output <= solver.time() {
+                next_output += case.output_interval;
+            }
+        }
+        if last_draw.elapsed() > Duration::from_millis(200) {
+            last_draw = Instant::now();
+            let rate = particle_steps / start.elapsed().as_secs_f64();
+            bar.set_position(((solver.time() / end_time).min(1.0) * 1000.0) as u64);
+            bar.set_message(format!(
+                "t = {:.4} s  step {}  dt {:.2e} s  {:.2e} particle-steps/s",
+                solver.time(),
+                solver.steps(),
+                solver.last_dt(),
+                rate
+            ));
+        }
+    };
+    let wall_seconds = start.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    if let Err(e) = result {
+        // Keep the state that went wrong for inspection, then report.
+        diagnose(&solver, &mut out, &mut front_series)?;
+        out.snapshot(&solver)?;
+        out.flush()?;
+        return Err(e.into());
+    }
+    diagnose(&solver, &mut out, &mut front_series)?;
+    if solver.time() > next_output - case.output_interval + 1e-12 {
+        out.snapshot(&solver)?;
+    }
+    out.flush()?;
+
+    let g = case.gravity_magnitude();
+    let mut front = None;
+    let mut hydrostatic = None;
+    match &case.validation {
+        Some(Validation::DamBreakFront { column_width, t_range, .. }) => {
+            let reference = reference.unwrap_or_default();
+            let e = validation::dam_break_front_error(&front_series, *column_width, g, &reference, *t_range);
+            let path = dir.join("front.png");
+            output::line_plot(
+                &path,
+                &format!(
+                    "Dam-break front: mean error {:.1}% over T in {:?}",
+                    100.0 * e.mean_relative,
+                    t_range
+                ),
+                "T = t sqrt(2g/a)",
+                "Z = x/a",
+                &[
+                    Series::line("naval-sph", e.simulated.clone()),
+                    Series::markers("Martin & Moyce (1952)", reference.clone()),
+                ],
+            )
+            .map_err(|err| CaseError::output(&path, err))?;
+            front = Some(e);
+        }
+        Some(Validation::Hydrostatic) => {
+            let top = case.geometry.fluid.iter().map(|b| b.max[D - 1]).fold(Real::NEG_INFINITY, Real::max);
+            let bins =
+                validation::hydrostatic_profile(solver.particles(), case.rho0, g, floor, top, 2.0 * case.dp);
+            let path = dir.join("hydrostatic.png");
+            output::line_plot(
+                &path,
+                "Still water: pressure against depth",
+                "z [m]",
+                "p [Pa]",
+                &[
+                    Series::markers("naval-sph (bin means)", bins.iter().map(|b| (b.z, b.p_mean)).collect()),
+                    Series::line("rho0 g (H - z)", bins.iter().map(|b| (b.z, b.p_exact)).collect()),
+                ],
+            )
+            .map_err(|err| CaseError::output(&path, err))?;
+            hydrostatic = Some(bins);
+        }
+        None => {}
+    }
+    Ok(RunReport {
+        info,
+        steps: solver.steps(),
+        time: solver.time(),
+        wall_seconds,
+        throughput: if wall_seconds > 0.0 { particle_steps / wall_seconds } else { 0.0 },
+        front,
+        hydrostatic,
+        description: solver.describe(),
+    })
+}
+
+fn progress_bar(show: bool) -> ProgressBar {
+    if !show {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(1000);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30.cyan/blue} {msg}  [{elapsed_precise}, {eta} left]")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar
+}
