@@ -1,0 +1,105 @@
+//! Bad case files are refused before the run with one error naming the field, the value and
+//! what is allowed; a run that goes unstable stops with time, step and particle id, and keeps
+//! its output.
+
+mod common;
+
+use sph_cases::case::Case;
+use sph_cases::run::run_case;
+
+fn base() -> String {
+    std::fs::read_to_string(common::root().join("cases/still_water_2d.ron")).unwrap()
+}
+
+fn refused(text: &str) -> String {
+    match Case::from_ron(text) {
+        Ok(_) => panic!("case accepted:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn assert_names(msg: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(msg.contains(p), "error `{msg}` does not mention `{p}`");
+    }
+}
+
+#[test]
+fn the_base_case_is_valid() {
+    Case::from_ron(&base()).unwrap();
+}
+
+#[test]
+fn unknown_field() {
+    let t = base().replace("cfl: 0.2,", "cfl: 0.2,\n    clf: 0.3,");
+    assert_names(&refused(&t), &["clf", "cfl"]);
+}
+
+#[test]
+fn wrong_type() {
+    let t = base().replace("dp: 0.005,", "dp: \"fine\",");
+    assert_names(&refused(&t), &["`dp`", "fine", "float"]);
+}
+
+#[test]
+fn non_positive_dp() {
+    for v in ["0.0", "-0.01"] {
+        let t = base().replace("dp: 0.005,", &format!("dp: {v},"));
+        assert_names(&refused(&t), &["`dp`", v.trim_end_matches(".0"), "> 0"]);
+    }
+}
+
+#[test]
+fn cfl_out_of_range() {
+    for v in ["0.0", "1.5", "-0.2"] {
+        let t = base().replace("cfl: 0.2,", &format!("cfl: {v},"));
+        assert_names(&refused(&t), &["`cfl`", "(0, 1]"]);
+    }
+}
+
+#[test]
+fn xsph_epsilon_out_of_range() {
+    for v in ["-0.1", "1.01"] {
+        let t = base().replace("xsph_epsilon: 0.0,", &format!("xsph_epsilon: {v},"));
+        assert_names(&refused(&t), &["`xsph_epsilon`", v, "[0, 1]"]);
+    }
+}
+
+#[test]
+fn fluid_outside_the_tank() {
+    let t = base().replace("max: [0.4, 0.2]", "max: [0.5, 0.2]");
+    assert_names(&refused(&t), &["geometry.fluid[0].max[0]", "0.5", "inside the tank"]);
+    let t = base().replace("min: [0.0, 0.0], max: [0.4, 0.2]", "min: [-0.1, 0.0], max: [0.4, 0.2]");
+    assert_names(&refused(&t), &["geometry.fluid[0].min[0]", "-0.1"]);
+}
+
+#[test]
+fn wrong_vector_length() {
+    let t = base().replace("gravity: [0.0, -9.81],", "gravity: [0.0, 0.0, -9.81],");
+    assert_names(&refused(&t), &["`gravity`", "2 components"]);
+}
+
+#[test]
+fn an_initial_state_outside_the_density_band_is_refused() {
+    // So low a sound speed that the hydrostatic density at the bottom is 32% above rho0.
+    let t = base().replace("TimesGravitySpeed(10.0, 0.2)", "Fixed(1.5)");
+    let case = Case::from_ron(&t).unwrap();
+    let err =
+        run_case(&case, &common::root().join("cases"), &common::options("band")).unwrap_err().to_string();
+    assert_names(&err, &["unstable at t = 0.000000 s, step 0", "particle id", "density", "[800, 1250]"]);
+}
+
+#[test]
+fn an_unstable_run_stops_with_where_and_when_and_keeps_its_output() {
+    // Gravity pointing up: the water falls out of the open tank and leaves the domain.
+    let t = base().replace("gravity: [0.0, -9.81],", "gravity: [0.0, 400.0],");
+    let case = Case::from_ron(&t).unwrap();
+    let mut opts = common::options("unstable");
+    opts.write_vtk = true;
+    let err = run_case(&case, &common::root().join("cases"), &opts).unwrap_err().to_string();
+    assert_names(&err, &["unstable at t =", "step", "particle id", "left the domain"]);
+    let diag = std::fs::read_to_string(opts.out_dir.join("diagnostics.csv")).unwrap();
+    assert!(diag.lines().count() >= 3, "diagnostics kept:\n{diag}");
+    let pvd = std::fs::read_to_string(opts.out_dir.join("particles.pvd")).unwrap();
+    assert!(pvd.matches("<DataSet").count() >= 2, "snapshots kept, including the failed state:\n{pvd}");
+}
