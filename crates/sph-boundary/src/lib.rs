@@ -38,7 +38,9 @@ pub enum BoundaryError {
 pub struct BoundaryContext<'a, const D: usize, K: Kernel<D>> {
     /// The kernel of the run.
     pub kernel: K,
-    /// Neighbour structure, up to date for the current positions.
+    /// Cell list of the last neighbour-list build: its radius is kappa h_max plus a skin, and
+    /// particles have moved less than half the skin since, so a query of radius kappa h_max
+    /// around a particle with the current positions finds every neighbour.
     pub search: &'a CellList<D>,
     /// Equation of state of the fluid.
     pub eos: &'a dyn EquationOfState,

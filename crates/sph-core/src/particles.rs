@@ -71,6 +71,8 @@ pub struct ParticleSet<const D: usize> {
     vectors: Vec<(String, Vec<Vector<D>>)>,
     /// The id the next pushed particle receives.
     next_id: u64,
+    /// Incremented by every structural change (push, removal, reorder).
+    generation: u64,
     /// Reused work space of structural operations (kept to avoid allocation in the time loop).
     scratch_flags: Vec<bool>,
     scratch_index: Vec<u32>,
@@ -118,6 +120,7 @@ impl<const D: usize> ParticleSet<D> {
             scalars: Vec::new(),
             vectors: Vec::new(),
             next_id: 0,
+            generation: 0,
             scratch_flags: Vec::new(),
             scratch_index: Vec::new(),
         }
@@ -137,6 +140,7 @@ impl<const D: usize> ParticleSet<D> {
             scalars,
             vectors,
             next_id: _,
+            generation: _,
             scratch_flags: _,
             scratch_index: _,
         } = self;
@@ -166,6 +170,12 @@ impl<const D: usize> ParticleSet<D> {
         self.position.is_empty()
     }
 
+    /// A counter that changes whenever particles are added, removed or reordered, so that
+    /// structures indexed by particle (neighbour lists) know when they are stale.
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
     /// The id the next particle pushed will get.
     pub fn next_id(&self) -> ParticleId {
         ParticleId(self.next_id)
@@ -187,6 +197,7 @@ impl<const D: usize> ParticleSet<D> {
         let NewParticle { position, velocity, mass, density, pressure, smoothing_length, kind } = p;
         let id = ParticleId(self.next_id);
         self.next_id += 1;
+        self.generation += 1;
         self.position.push(position);
         self.velocity.push(velocity);
         self.mass.push(mass);
@@ -228,6 +239,7 @@ impl<const D: usize> ParticleSet<D> {
                 }
             }
             self.for_each_column(&mut Compact(&flags));
+            self.generation += 1;
         }
         self.scratch_flags = flags;
         debug_assert!(self.columns_consistent());
@@ -298,6 +310,7 @@ impl<const D: usize> ParticleSet<D> {
                 }
             }
             self.for_each_column(&mut Cycles { order, starts: &starts });
+            self.generation += 1;
         }
         self.scratch_flags = seen;
         self.scratch_index = starts;
@@ -537,6 +550,23 @@ mod tests {
         let id = s.push(particle(5.0));
         assert_eq!(id, ParticleId(5));
         assert_eq!(s.next_id(), ParticleId(6));
+    }
+
+    #[test]
+    fn structural_changes_bump_the_generation() {
+        let mut s = set(4);
+        let g = s.generation();
+        s.positions_mut()[0].x = 7.0;
+        assert_eq!(s.generation(), g, "value changes are not structural");
+        s.permute(&[1, 0, 2, 3]).unwrap();
+        let g2 = s.generation();
+        assert!(g2 > g);
+        assert_eq!(s.remove_where(|_| false), 0);
+        s.remove_where(|i| i == 0);
+        assert!(s.generation() > g2);
+        let g3 = s.generation();
+        s.push(particle(9.0));
+        assert!(s.generation() > g3);
     }
 
     #[test]

@@ -22,6 +22,12 @@ pub enum NeighbourError {
         /// The radius given, m.
         radius: Real,
     },
+    /// The skin of a Verlet list is negative or not finite.
+    #[error("the Verlet-list skin fraction must be finite and >= 0, got {skin_fraction}")]
+    InvalidSkin {
+        /// The fraction given (skin / radius).
+        skin_fraction: Real,
+    },
     /// The bounding box of the particles divided into cells of edge `cell_size` needs more
     /// cells than the structure accepts (a particle far from all the others, or a tiny radius).
     #[error(

@@ -15,10 +15,12 @@
 mod brute;
 mod cell_list;
 mod error;
+mod verlet_list;
 
 pub use brute::BruteForce;
 pub use cell_list::{CellList, DEFAULT_CELLS_PER_PARTICLE, DEFAULT_MIN_CELL_LIMIT};
 pub use error::NeighbourError;
+pub use verlet_list::VerletList;
 
 use rayon::prelude::*;
 use sph_core::{Real, Vector};

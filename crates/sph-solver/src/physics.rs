@@ -16,7 +16,11 @@ use rayon::prelude::*;
 use sph_boundary::{BoundaryContext, BoundaryModel};
 use sph_core::{EquationOfState, ParticleKind, ParticleSet, Real, Vector};
 use sph_kernels::Kernel;
-use sph_neighbours::{CellList, NeighbourSearch};
+use sph_neighbours::{CellList, NeighbourSearch, VerletList};
+
+/// Skin of the Verlet neighbour list as a fraction of the search radius: the list is rebuilt
+/// when a particle has moved 5% of the radius.
+const SKIN_FRACTION: Real = 0.1;
 
 /// Time derivatives of the particle state from one evaluation, indexed like the particles.
 #[derive(Debug, Clone, Default)]
@@ -104,7 +108,8 @@ pub struct Wcsph<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffu
     eos: Box<dyn EquationOfState>,
     boundary: Box<dyn BoundaryModel<D, K>>,
     params: PhysicsParams<D>,
-    search: CellList<D>,
+    search: VerletList<D>,
+    sorter: CellList<D>,
     derivs: Derivatives<D>,
     aux: Vec<Aux>,
     dt_stable: Real,
@@ -130,7 +135,7 @@ struct GatherContext<'a, const D: usize, K, V, Dd> {
     hs: &'a [Real],
     kind: &'a [ParticleKind],
     aux: &'a [Aux],
-    search: &'a CellList<D>,
+    list: &'a VerletList<D>,
     kernel: K,
     visc: V,
     diff: Dd,
@@ -161,10 +166,14 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
         let mut acc = Vector::<D>::zeros();
         let mut xs = Vector::<D>::zeros();
         let mut mu_max: Real = 0.0;
-        self.search.for_each_neighbour(self.pos, i, |j, r_ij, r2| {
+        let xi = self.pos[i];
+        for &j in self.list.neighbours(i) {
+            let j = j as usize;
+            let r_ij = xi - self.pos[j];
+            let r2 = r_ij.norm_squared();
             let (h, inv_h) = self.pair_h(hi, inv_hi, j);
             if r2 >= kappa2 * h * h {
-                return;
+                continue;
             }
             let r = r2.sqrt();
             let fw = self.kernel.gradient_factor_inv(r, inv_h);
@@ -208,7 +217,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
                     xs -= v_ij * (2.0 * m_j * w * inv_rho_sum);
                 }
             }
-        });
+        }
         (drho, acc + self.gravity, xs * self.eps, mu_max)
     }
 
@@ -219,14 +228,18 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
         let inv_hi = 1.0 / hi;
         let kappa2 = K::SUPPORT * K::SUPPORT;
         let mut drho = 0.0;
-        self.search.for_each_neighbour(self.pos, i, |j, r_ij, r2| {
+        let xi = self.pos[i];
+        for &j in self.list.neighbours(i) {
+            let j = j as usize;
+            let r_ij = xi - self.pos[j];
+            let r2 = r_ij.norm_squared();
             let (h, inv_h) = self.pair_h(hi, inv_hi, j);
             if r2 >= kappa2 * h * h {
-                return;
+                continue;
             }
             let fw = self.kernel.gradient_factor_inv(r2.sqrt(), inv_h);
             drho += self.mass[j] * fw * (vi - self.vel[j]).dot(&r_ij);
-        });
+        }
         drho
     }
 }
@@ -257,25 +270,27 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
             eos,
             boundary,
             params,
-            search: CellList::new(),
+            search: VerletList::new(SKIN_FRACTION)?,
+            sorter: CellList::new(),
             derivs: Derivatives::default(),
             aux: Vec::new(),
             dt_stable: Real::INFINITY,
         })
     }
 
-    /// The neighbour structure of the last evaluation.
-    pub fn search(&self) -> &CellList<D> {
+    /// The neighbour list of the last evaluation.
+    pub fn neighbour_list(&self) -> &VerletList<D> {
         &self.search
     }
 
     fn update_search(&mut self, particles: &mut ParticleSet<D>, reorder: bool) -> Result<(), SolverError> {
         let radius = K::SUPPORT * particles.max_smoothing_length();
-        self.search.update(particles.positions(), radius)?;
         if reorder {
-            particles.permute(self.search.cell_order())?;
-            self.search.update(particles.positions(), radius)?;
+            // Sort by cell for locality; the new generation forces a list rebuild below.
+            self.sorter.update(particles.positions(), radius)?;
+            particles.permute(self.sorter.cell_order())?;
         }
+        self.search.update(particles.positions(), radius, particles.generation())?;
         Ok(())
     }
 
@@ -313,7 +328,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
             hs: particles.smoothing_lengths(),
             kind: particles.kinds(),
             aux: &self.aux,
-            search: &self.search,
+            list: &self.search,
             kernel: self.kernel,
             visc: self.viscosity,
             diff: self.diffusion,
@@ -377,7 +392,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> For
         self.equation_of_state_pass(particles);
         let ctx = BoundaryContext {
             kernel: self.kernel,
-            search: &self.search,
+            search: self.search.cells(),
             eos: &*self.eos,
             gravity: self.params.gravity,
             time,

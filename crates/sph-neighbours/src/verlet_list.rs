@@ -1,0 +1,210 @@
+//! A Verlet neighbour list with a skin (Verlet 1967, Phys. Rev. 159:98): every pair closer than
+//! radius + skin at the last build, stored per particle (compressed rows), and reused until some
+//! particle has moved more than skin/2, the radius has grown, or the particle set has changed
+//! structure. Between builds a query costs only the list entries (about 1.2 times the true
+//! neighbours for a skin of 10% of the radius, against about 3 times for the 3^D cell stencil),
+//! and the rejection test in the hot loop is then mostly taken, so it predicts well.
+
+use crate::{CellList, NeighbourError, NeighbourSearch};
+use rayon::prelude::*;
+use sph_core::{Real, Vector};
+
+/// Particles per task when the list is built in parallel.
+const BLOCK: usize = 512;
+
+/// Verlet list built on a [`CellList`].
+#[derive(Debug, Clone, Default)]
+pub struct VerletList<const D: usize> {
+    cells: CellList<D>,
+    /// Skin as a fraction of the radius.
+    skin_fraction: Real,
+    /// Radius the list guarantees (without skin), m.
+    radius: Real,
+    /// Skin of the last build, m.
+    skin: Real,
+    /// `offsets[i]..offsets[i + 1]` are the entries of particle i in `entries`.
+    offsets: Vec<u32>,
+    /// Neighbour indices, row by row, in the cell list's (deterministic) visiting order.
+    entries: Vec<u32>,
+    /// Positions at the last build, m.
+    reference: Vec<Vector<D>>,
+    /// Particle-set generation of the last build.
+    generation: Option<u64>,
+    /// Builds so far.
+    builds: u64,
+}
+
+impl<const D: usize> VerletList<D> {
+    /// A list whose skin is `skin_fraction` times the radius (0.1 is a good choice; 0 rebuilds
+    /// at every update). Errors if the fraction is negative or not finite.
+    pub fn new(skin_fraction: Real) -> Result<Self, NeighbourError> {
+        if !(skin_fraction.is_finite() && skin_fraction >= 0.0) {
+            return Err(NeighbourError::InvalidSkin { skin_fraction });
+        }
+        Ok(Self { skin_fraction, ..Self::default() })
+    }
+
+    /// Makes the list hold every pair closer than `radius` (m) for `positions`. `generation`
+    /// identifies the particle structure (see `ParticleSet::generation`): a different value
+    /// forces a rebuild. Returns whether the list was rebuilt.
+    pub fn update(
+        &mut self,
+        positions: &[Vector<D>],
+        radius: Real,
+        generation: u64,
+    ) -> Result<bool, NeighbourError> {
+        let stale = self.generation != Some(generation)
+            || positions.len() != self.reference.len()
+            || radius > self.radius
+            || self.max_displacement2(positions) > 0.25 * self.skin * self.skin;
+        if stale {
+            self.rebuild(positions, radius, generation)?;
+        }
+        Ok(stale)
+    }
+
+    fn max_displacement2(&self, positions: &[Vector<D>]) -> Real {
+        positions
+            .par_iter()
+            .with_min_len(4096)
+            .zip(self.reference.par_iter())
+            .map(|(x, x0)| (x - x0).norm_squared())
+            .reduce(|| 0.0, Real::max)
+    }
+
+    fn rebuild(
+        &mut self,
+        positions: &[Vector<D>],
+        radius: Real,
+        generation: u64,
+    ) -> Result<(), NeighbourError> {
+        let skin = self.skin_fraction * radius;
+        self.cells.update(positions, radius + skin)?;
+        let n = positions.len();
+        self.offsets.resize(n + 1, 0);
+        let cells = &self.cells;
+        self.offsets[1..]
+            .par_iter_mut()
+            .with_min_len(BLOCK)
+            .enumerate()
+            .for_each(|(i, c)| *c = cells.neighbour_count(positions, i) as u32);
+        for i in 0..n {
+            self.offsets[i + 1] += self.offsets[i];
+        }
+        let total = self.offsets[n] as usize;
+        self.entries.resize(total, 0);
+        fill(cells, positions, &self.offsets, 0, n, &mut self.entries);
+        self.reference.clear();
+        self.reference.extend_from_slice(positions);
+        self.radius = radius;
+        self.skin = skin;
+        self.generation = Some(generation);
+        self.builds += 1;
+        Ok(())
+    }
+
+    /// The neighbour candidates of particle i: every j != i that was within radius + skin at
+    /// the last build, a superset of the particles now within the radius. Callers filter by
+    /// their own pair criterion.
+    #[inline]
+    pub fn neighbours(&self, i: usize) -> &[u32] {
+        &self.entries[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+
+    /// The cell list of the last build (radius + skin, positions of that build).
+    pub fn cells(&self) -> &CellList<D> {
+        &self.cells
+    }
+
+    /// Number of builds so far.
+    pub fn builds(&self) -> u64 {
+        self.builds
+    }
+
+    /// Total list entries, for diagnostics.
+    pub fn entries(&self) -> usize {
+        self.entries.len()
+    }
+}
+
+/// Fills the rows of particles `lo..hi` into `out` (which starts at entry `offsets[lo]`),
+/// splitting the work recursively so that each task owns a disjoint slice.
+fn fill<const D: usize>(
+    cells: &CellList<D>,
+    positions: &[Vector<D>],
+    offsets: &[u32],
+    lo: usize,
+    hi: usize,
+    out: &mut [u32],
+) {
+    if hi - lo <= BLOCK {
+        let base = offsets[lo] as usize;
+        for (i, &start) in offsets.iter().enumerate().take(hi).skip(lo) {
+            let mut k = start as usize - base;
+            cells.for_each_neighbour(positions, i, |j, _, _| {
+                out[k] = j as u32;
+                k += 1;
+            });
+        }
+        return;
+    }
+    let mid = lo + (hi - lo) / 2;
+    let (a, b) = out.split_at_mut((offsets[mid] - offsets[lo]) as usize);
+    rayon::join(
+        || fill(cells, positions, offsets, lo, mid, a),
+        || fill(cells, positions, offsets, mid, hi, b),
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::BruteForce;
+
+    fn pairs(positions: &[Vector<2>], list: &VerletList<2>, radius: Real) -> Vec<(usize, usize)> {
+        let mut out = Vec::new();
+        for i in 0..positions.len() {
+            for &j in list.neighbours(i) {
+                let j = j as usize;
+                if (positions[i] - positions[j]).norm_squared() < radius * radius {
+                    out.push((i, j));
+                }
+            }
+        }
+        out.sort_unstable();
+        out
+    }
+
+    fn brute(positions: &[Vector<2>], radius: Real) -> Vec<(usize, usize)> {
+        let mut b = BruteForce::new();
+        b.update(positions, radius).unwrap();
+        let mut out = Vec::new();
+        for i in 0..positions.len() {
+            b.for_each_neighbour(positions, i, |j, _, _| out.push((i, j)));
+        }
+        out.sort_unstable();
+        out
+    }
+
+    #[test]
+    fn reused_list_stays_complete_while_particles_move_less_than_half_the_skin() {
+        let mut x: Vec<Vector<2>> =
+            (0..400).map(|k| Vector::<2>::new((k % 20) as Real * 0.01, (k / 20) as Real * 0.01)).collect();
+        let radius = 0.026;
+        let mut list = VerletList::new(0.1).unwrap();
+        assert!(list.update(&x, radius, 7).unwrap());
+        // Move every particle along a different direction by less than skin/2 = 0.0013 m.
+        for step in 0..12 {
+            for (k, p) in x.iter_mut().enumerate() {
+                let a = k as Real * 0.7 + step as Real;
+                *p += Vector::<2>::new(a.cos(), a.sin()) * 1.0e-4;
+            }
+            list.update(&x, radius, 7).unwrap();
+            assert_eq!(pairs(&x, &list, radius), brute(&x, radius), "step {step}");
+        }
+        assert!(list.builds() < 12, "the list was reused ({} builds)", list.builds());
+        // A structural change forces a rebuild.
+        assert!(list.update(&x, radius, 8).unwrap());
+        assert!(VerletList::<2>::new(-0.1).is_err());
+    }
+}
