@@ -103,3 +103,17 @@ fn an_unstable_run_stops_with_where_and_when_and_keeps_its_output() {
     let pvd = std::fs::read_to_string(opts.out_dir.join("particles.pvd")).unwrap();
     assert!(pvd.matches("<DataSet").count() >= 2, "snapshots kept, including the failed state:\n{pvd}");
 }
+
+#[test]
+fn command_line_overrides_go_through_the_same_checks() {
+    let path = common::root().join("cases/still_water_2d.ron");
+    let set = |k: &str, v: &str| vec![(k.to_string(), v.to_string())];
+    let c = Case::from_file_with(&path, &set("dp", "0.01")).unwrap();
+    assert_eq!(c.dp, 0.01);
+    let c = Case::from_file_with(&path, &set("geometry.closed_top", "true")).unwrap();
+    assert!(c.geometry.closed_top);
+    let e = Case::from_file_with(&path, &set("cfl", "2.0")).unwrap_err().to_string();
+    assert_names(&e, &["`cfl`", "2", "(0, 1]"]);
+    let e = Case::from_file_with(&path, &set("boundary", "Mirror")).unwrap_err().to_string();
+    assert_names(&e, &["boundary", "Mirror"]);
+}

@@ -117,8 +117,8 @@ pub fn particles<const D: usize>(case: &Case, eos: &dyn EquationOfState) -> Part
     set
 }
 
-/// The domain a healthy run stays in: the tank and its walls, with room above an open top
-/// for splashes as high as the tank again.
+/// The domain a healthy run stays in: the tank and its walls, with `geometry.headroom` above
+/// an open top for splashes (default: the tank height again).
 pub fn limits<const D: usize>(case: &Case) -> Limits<D> {
     let geo = &case.geometry;
     let margin = (wall_layers(case) + 1) as Real * case.dp;
@@ -130,7 +130,7 @@ pub fn limits<const D: usize>(case: &Case) -> Limits<D> {
         hi[k] += margin;
     }
     if !geo.closed_top {
-        hi[D - 1] += height;
+        hi[D - 1] += geo.headroom.unwrap_or(height);
     }
     Limits {
         domain_min: lo,

@@ -191,6 +191,10 @@ pub struct Geometry {
     /// Whether the tank has a lid (default false).
     #[serde(default)]
     pub closed_top: bool,
+    /// Height above an open top that splashes may reach before the run is stopped as
+    /// unstable, m (default: the tank height).
+    #[serde(default)]
+    pub headroom: Option<Real>,
     /// Layers of wall particles (default: enough to cover the kernel support).
     #[serde(default)]
     pub wall_layers: Option<usize>,
@@ -247,8 +251,15 @@ pub enum Validation {
 impl Case {
     /// Reads and validates a case file.
     pub fn from_file(path: &Path) -> Result<Self, CaseError> {
+        Self::from_file_with(path, &[])
+    }
+
+    /// Reads a case file, applies `FIELD=VALUE` overrides (see [`crate::overrides`]) and
+    /// validates the result.
+    pub fn from_file_with(path: &Path, sets: &[(String, String)]) -> Result<Self, CaseError> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| CaseError::Io { path: path.display().to_string(), source: e })?;
+        let text = crate::overrides::apply(&text, sets)?;
         Self::from_ron(&text).map_err(|e| match e {
             CaseError::Parse(m) => CaseError::Parse(format!("{}: {m}", path.display())),
             other => other,
@@ -382,6 +393,11 @@ impl Case {
                     g.tank_max[k],
                     "at least 2 dp above geometry.tank_min in every axis",
                 ));
+            }
+        }
+        if let Some(h) = g.headroom {
+            if !(h.is_finite() && h >= 0.0) {
+                return Err(CaseError::invalid("geometry.headroom", h, "a finite number >= 0 (m)"));
             }
         }
         if let Some(l) = g.wall_layers {

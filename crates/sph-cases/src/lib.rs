@@ -10,6 +10,7 @@ pub mod build;
 pub mod case;
 pub mod geometry;
 pub mod output;
+pub mod overrides;
 pub mod run;
 pub mod validation;
 

@@ -1,7 +1,8 @@
 //! `sph-cases`: run naval-sph cases from RON case files.
 
 use clap::{Parser, Subcommand};
-use sph_cases::run::{run_file, RunOptions};
+use sph_cases::overrides::parse_assignment;
+use sph_cases::run::{run_file_with, RunOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -36,20 +37,31 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Override a case field, FIELD=VALUE in RON (repeatable), e.g. `--set dp=0.003`,
+        /// `--set boundary=Dynamic`, `--set geometry.closed_top=true`.
+        #[arg(long = "set", value_name = "FIELD=VALUE")]
+        sets: Vec<String>,
     },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { case, out, end_time, max_steps, no_vtk, quiet, threads } => {
+        Command::Run { case, out, end_time, max_steps, no_vtk, quiet, threads, sets } => {
+            let sets = match sets.iter().map(|s| parse_assignment(s)).collect::<Result<Vec<_>, _>>() {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::FAILURE;
+                }
+            };
             if let Some(n) = threads {
                 if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
                     eprintln!("error: cannot start {n} threads: {e}");
                     return ExitCode::FAILURE;
                 }
             }
-            let name = match sph_cases::case::Case::from_file(&case) {
+            let name = match sph_cases::case::Case::from_file_with(&case, &sets) {
                 Ok(c) => c.name,
                 Err(e) => {
                     eprintln!("error: {e}");
@@ -65,7 +77,7 @@ fn main() -> ExitCode {
                 write_vtk: !no_vtk,
             };
             eprintln!("case {} -> {}", case.display(), out_dir.display());
-            match run_file(&case, &opts) {
+            match run_file_with(&case, &sets, &opts) {
                 Ok(r) => {
                     println!("{}", r.description);
                     println!(

@@ -52,7 +52,16 @@ pub struct RunReport {
 
 /// Reads, validates and runs a case file.
 pub fn run_file(path: &Path, opts: &RunOptions) -> Result<RunReport, CaseError> {
-    let case = Case::from_file(path)?;
+    run_file_with(path, &[], opts)
+}
+
+/// Reads a case file, applies `FIELD=VALUE` overrides, validates and runs it.
+pub fn run_file_with(
+    path: &Path,
+    sets: &[(String, String)],
+    opts: &RunOptions,
+) -> Result<RunReport, CaseError> {
+    let case = Case::from_file_with(path, sets)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     run_case(&case, dir, opts)
 }
