@@ -144,37 +144,38 @@ struct GatherContext<'a, const D: usize, K, V, Dd> {
 }
 
 impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> GatherContext<'_, D, K, V, Dd> {
-    /// Pair smoothing length and its inverse; 1/h_i is reused when h_j = h_i (no division).
+    /// The pairs (j, r_ij, r^2, h_ij, 1/h_ij) of particle i inside their support
+    /// kappa h_ij, from its Verlet-list row (a superset). 1/h_i is reused when h_j = h_i, which
+    /// saves a division per pair at uniform resolution.
     #[inline(always)]
-    fn pair_h(&self, hi: Real, inv_hi: Real, j: usize) -> (Real, Real) {
-        let hj = self.hs[j];
-        if hj == hi {
-            (hi, inv_hi)
-        } else {
-            let h = 0.5 * (hi + hj);
-            (h, 1.0 / h)
-        }
+    fn pairs(&self, i: usize) -> impl Iterator<Item = (usize, Vector<D>, Real, Real, Real)> + '_ {
+        let (xi, hi) = (self.pos[i], self.hs[i]);
+        let inv_hi = 1.0 / hi;
+        let kappa2 = K::SUPPORT * K::SUPPORT;
+        self.list.neighbours(i).iter().filter_map(move |&j| {
+            let j = j as usize;
+            let r_ij = xi - self.pos[j];
+            let r2 = r_ij.norm_squared();
+            let hj = self.hs[j];
+            let (h, inv_h) = if hj == hi {
+                (hi, inv_hi)
+            } else {
+                let h = 0.5 * (hi + hj);
+                (h, 1.0 / h)
+            };
+            (r2 < kappa2 * h * h).then_some((j, r_ij, r2, h, inv_h))
+        })
     }
 
     /// Continuity, momentum and XSPH rates of fluid particle i, and its largest |mu_ij|.
     #[inline(always)]
     fn fluid_rates(&self, i: usize) -> (Real, Vector<D>, Vector<D>, Real) {
-        let (vi, rhoi, hi, ai) = (self.vel[i], self.rho[i], self.hs[i], self.aux[i]);
-        let inv_hi = 1.0 / hi;
-        let kappa2 = K::SUPPORT * K::SUPPORT;
+        let (vi, rhoi, ai) = (self.vel[i], self.rho[i], self.aux[i]);
         let mut drho = 0.0;
         let mut acc = Vector::<D>::zeros();
         let mut xs = Vector::<D>::zeros();
         let mut mu_max: Real = 0.0;
-        let xi = self.pos[i];
-        for &j in self.list.neighbours(i) {
-            let j = j as usize;
-            let r_ij = xi - self.pos[j];
-            let r2 = r_ij.norm_squared();
-            let (h, inv_h) = self.pair_h(hi, inv_hi, j);
-            if r2 >= kappa2 * h * h {
-                continue;
-            }
+        for (j, r_ij, r2, h, inv_h) in self.pairs(i) {
             let r = r2.sqrt();
             let fw = self.kernel.gradient_factor_inv(r, inv_h);
             let grad_w = r_ij * fw;
@@ -224,19 +225,9 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
     /// Continuity rate of a wall particle whose density evolves (dynamic boundaries).
     #[inline(always)]
     fn wall_rate(&self, i: usize) -> Real {
-        let (vi, hi) = (self.vel[i], self.hs[i]);
-        let inv_hi = 1.0 / hi;
-        let kappa2 = K::SUPPORT * K::SUPPORT;
+        let vi = self.vel[i];
         let mut drho = 0.0;
-        let xi = self.pos[i];
-        for &j in self.list.neighbours(i) {
-            let j = j as usize;
-            let r_ij = xi - self.pos[j];
-            let r2 = r_ij.norm_squared();
-            let (h, inv_h) = self.pair_h(hi, inv_hi, j);
-            if r2 >= kappa2 * h * h {
-                continue;
-            }
+        for (j, r_ij, r2, _, inv_h) in self.pairs(i) {
             let fw = self.kernel.gradient_factor_inv(r2.sqrt(), inv_h);
             drho += self.mass[j] * fw * (vi - self.vel[j]).dot(&r_ij);
         }
