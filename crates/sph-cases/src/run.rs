@@ -231,6 +231,7 @@ fn run_dim<const D: usize>(case: &Case, case_dir: &Path, opts: &RunOptions) -> R
     }
     out.flush()?;
 
+    final_state_plot(&solver, &dir)?;
     let g = case.gravity_magnitude();
     let mut front = None;
     let mut hydrostatic = None;
@@ -286,6 +287,22 @@ fn run_dim<const D: usize>(case: &Case, case_dir: &Path, opts: &RunOptions) -> R
         hydrostatic,
         description: solver.describe(),
     })
+}
+
+/// `final_state.png`: the particles in the x-(vertical) plane, fluid coloured by speed and
+/// walls grey.
+fn final_state_plot<const D: usize>(s: &Solver<D>, dir: &Path) -> Result<(), CaseError> {
+    let p = s.particles();
+    let points: Vec<(Real, Real)> = p.positions().iter().map(|x| (x[0], x[D - 1])).collect();
+    let values: Vec<Real> = p
+        .velocities()
+        .iter()
+        .zip(p.kinds())
+        .map(|(v, &k)| if k == sph_core::ParticleKind::Fluid { v.norm() } else { Real::NAN })
+        .collect();
+    let path = dir.join("final_state.png");
+    output::scatter_field_plot(&path, &format!("t = {:.4} s", s.time()), &points, &values, "speed [m/s]")
+        .map_err(|e| CaseError::output(&path, e))
 }
 
 fn progress_bar(show: bool) -> ProgressBar {
