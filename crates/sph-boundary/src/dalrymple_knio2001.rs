@@ -2,7 +2,8 @@
 //! Coastal Dynamics '01, doi:10.1061/40566(260)80; Crespo, Gómez-Gesteira & Dalrymple 2007,
 //! CMC 5(3):173).
 //!
-//! Wall particles sit in fixed (or prescribed-motion) layers. Their density evolves by the
+//! Wall particles sit in fixed layers (prescribed motion of walls is not implemented yet:
+//! `prepare` holds every wall particle at rest). Their density evolves by the
 //! continuity equation with their neighbours, their pressure follows from the equation of
 //! state, and they enter the fluid's momentum equation like fluid particles. A fluid particle
 //! that approaches a wall compresses the wall particles, whose pressure then pushes it back.

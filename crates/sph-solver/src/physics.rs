@@ -361,6 +361,12 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
                 dt_f.min(dt_cv).min(visc.time_step_limit(h))
             })
             .reduce(|| Real::INFINITY, Real::min);
+        // With no fluid particle nothing limits dt: fall back to the acoustic limit h/c0.
+        let dt = if dt.is_finite() {
+            dt
+        } else {
+            particles.max_smoothing_length() / self.eos.reference_sound_speed()
+        };
         self.dt_stable = self.params.cfl * dt;
     }
 }

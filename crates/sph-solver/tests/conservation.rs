@@ -118,3 +118,34 @@ fn free_fall_is_exact() {
         assert_eq!(s.particles().densities()[0], 1000.0, "{name}: density of a lone particle changed");
     }
 }
+
+/// A set with walls only (no fluid) still gets a finite time step and stays finite.
+#[test]
+fn walls_only_step_finitely() {
+    let mut p = ParticleSet::<2>::new();
+    for k in 0..10 {
+        p.push(NewParticle {
+            position: Vector::<2>::new(k as Real * 0.01, 0.0),
+            velocity: Vector::<2>::zeros(),
+            mass: 0.1,
+            density: 1000.0,
+            pressure: 0.0,
+            smoothing_length: 0.013,
+            kind: ParticleKind::Boundary,
+        });
+    }
+    let limits = Limits {
+        domain_min: Vector::<2>::new(-1.0, -1.0),
+        domain_max: Vector::<2>::new(1.0, 1.0),
+        density_min: 900.0,
+        density_max: 1100.0,
+    };
+    let m =
+        model(WendlandC2, Monaghan1992 { alpha: 0.1, beta: 0.0 }, NoDiffusion, Vector::<2>::new(0.0, -9.81));
+    let mut s = Solver::new(p, m, Box::new(Verlet::new(40).unwrap()), limits, 10).unwrap();
+    for _ in 0..5 {
+        let dt = s.step().unwrap();
+        assert!(dt.is_finite() && dt > 0.0);
+    }
+    assert!(s.particles().densities().iter().all(|r| r.is_finite()));
+}
