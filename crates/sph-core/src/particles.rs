@@ -430,7 +430,15 @@ impl<const D: usize> ParticleSet<D> {
 
     /// All value columns at once as mutable slices.
     pub fn fields_mut(&mut self) -> FieldsMut<'_, D> {
-        FieldsMut {
+        self.split_mut().0
+    }
+
+    /// The value columns as [`FieldsMut`], beside the extra fields, borrowed disjointly.
+    #[allow(clippy::type_complexity)]
+    fn split_mut(
+        &mut self,
+    ) -> (FieldsMut<'_, D>, &mut [(String, Vec<Real>)], &mut [(String, Vec<Vector<D>>)]) {
+        let f = FieldsMut {
             position: &mut self.position,
             velocity: &mut self.velocity,
             mass: &mut self.mass,
@@ -439,7 +447,8 @@ impl<const D: usize> ParticleSet<D> {
             smoothing_length: &mut self.smoothing_length,
             kind: &mut self.kind,
             id: &self.id,
-        }
+        };
+        (f, &mut self.scalars, &mut self.vectors)
     }
 
     /// All value columns plus the extra scalar fields `scalars` and vector fields `vectors`
@@ -451,26 +460,15 @@ impl<const D: usize> ParticleSet<D> {
         scalars: [FieldHandle; S],
         vectors: [FieldHandle; V],
     ) -> Result<(FieldsMut<'_, D>, [&mut [Real]; S], [&mut [Vector<D>]; V])> {
-        let s = self
-            .scalars
+        let (f, all_scalars, all_vectors) = self.split_mut();
+        let s = all_scalars
             .get_disjoint_mut(scalars.map(|h| h.0))
             .map_err(|_| CoreError::Field(format!("{scalars:?}"), "repeated or unknown scalar handle"))?
             .map(|(_, c)| c.as_mut_slice());
-        let v = self
-            .vectors
+        let v = all_vectors
             .get_disjoint_mut(vectors.map(|h| h.0))
             .map_err(|_| CoreError::Field(format!("{vectors:?}"), "repeated or unknown vector handle"))?
             .map(|(_, c)| c.as_mut_slice());
-        let f = FieldsMut {
-            position: &mut self.position,
-            velocity: &mut self.velocity,
-            mass: &mut self.mass,
-            density: &mut self.density,
-            pressure: &mut self.pressure,
-            smoothing_length: &mut self.smoothing_length,
-            kind: &mut self.kind,
-            id: &self.id,
-        };
         Ok((f, s, v))
     }
 
