@@ -9,12 +9,14 @@
 pub mod eos;
 pub mod error;
 pub mod particles;
+pub mod periodicity;
 #[cfg(feature = "strategies")]
 pub mod strategies;
 
 pub use eos::{EquationOfState, LinearEos, Tait};
 pub use error::{CoreError, Result};
 pub use particles::{FieldHandle, NewParticle, ParticleId, ParticleKind, ParticleSet};
+pub use periodicity::Periodicity;
 
 /// The floating-point type of every physical quantity.
 pub type Real = f64;
