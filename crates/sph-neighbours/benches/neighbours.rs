@@ -10,6 +10,9 @@
 //!   per-particle output, like a density summation.
 //! * `both`: the two together, one solver step's worth of neighbour search.
 //!
+//! `neighbours_2d_periodic_x` repeats `build` and `traverse` for about 1e5 particles in 2D with x
+//! periodic over the lattice's extent (side * dp), the wrapped-stencil branch of the cell list.
+//!
 //! The throughput is reported in particles; ns/particle = 1e9 / throughput.
 
 use std::hint::black_box;
@@ -17,7 +20,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput};
 use rayon::prelude::*;
-use sph_core::{Real, Vector};
+use sph_core::{Periodicity, Real, Vector};
 use sph_neighbours::{CellList, NeighbourSearch};
 
 /// Lattice spacing, m.
@@ -36,6 +39,15 @@ fn splitmix(state: &mut u64) -> Real {
 /// About `target` particles on a jittered lattice of spacing [`DP`] in a cube, sorted by cell
 /// for `radius`.
 fn sorted_lattice<const D: usize>(target: usize, radius: Real) -> Vec<Vector<D>> {
+    sorted_lattice_with(target, radius, Periodicity::none())
+}
+
+/// [`sorted_lattice`], sorted by a cell list with `periodicity`.
+fn sorted_lattice_with<const D: usize>(
+    target: usize,
+    radius: Real,
+    periodicity: Periodicity<D>,
+) -> Vec<Vector<D>> {
     let side = (target as Real).powf(1.0 / D as Real).round() as usize;
     let n = side.pow(D as u32);
     let mut state = 42u64;
@@ -50,6 +62,7 @@ fn sorted_lattice<const D: usize>(target: usize, radius: Real) -> Vec<Vector<D>>
         })
         .collect();
     let mut cl = CellList::<D>::new();
+    cl.set_periodicity(periodicity);
     cl.update(&positions, radius).unwrap();
     let sorted: Vec<Vector<D>> = cl.cell_order().iter().map(|&k| positions[k as usize]).collect();
     cl.update(&sorted, radius).unwrap();
@@ -106,9 +119,37 @@ fn bench_dimension<const D: usize>(c: &mut Criterion) {
     }
 }
 
+/// 2D, x periodic over the lattice's extent.
+fn bench_periodic_2d(c: &mut Criterion) {
+    let radius = 2.0 * 1.3 * DP;
+    let target = 100_000;
+    let side = (target as Real).sqrt().round() as usize;
+    let periodicity = Periodicity::<2>::none().with_axis(0, -0.5 * DP, side as Real * DP);
+    let positions = sorted_lattice_with::<2>(target, radius, periodicity);
+    let n = positions.len();
+    let mut cl = CellList::<2>::new();
+    cl.set_periodicity(periodicity);
+    cl.update(&positions, radius).unwrap();
+    assert!(cl.is_sorted_by_cell());
+    let mut out = vec![0.0; n];
+    let mut group = c.benchmark_group("neighbours_2d_periodic_x");
+    group.throughput(Throughput::Elements(n as u64));
+    group.sample_size(20);
+    group.warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
+    group.bench_function(BenchmarkId::new("build", n), |b| {
+        b.iter(|| cl.update(black_box(&positions), radius).unwrap())
+    });
+    group.bench_function(BenchmarkId::new("traverse", n), |b| {
+        b.iter(|| traverse(&cl, black_box(&positions), &mut out));
+    });
+    group.finish();
+    black_box(out.iter().sum::<Real>());
+}
+
 fn benches(c: &mut Criterion) {
     bench_dimension::<2>(c);
     bench_dimension::<3>(c);
+    bench_periodic_2d(c);
 }
 
 criterion_group!(neighbour_benches, benches);

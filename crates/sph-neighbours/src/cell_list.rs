@@ -2,7 +2,7 @@
 
 use crate::{bounding_box, check_radius, NeighbourError, NeighbourSearch, PARALLEL_MIN_LEN};
 use rayon::prelude::*;
-use sph_core::{Real, Vector};
+use sph_core::{Periodicity, Real, Vector};
 
 /// Relative enlargement of the cell edge over the search radius. It covers the rounding of the
 /// cell coordinates `floor((x - min) / cell)` for grids of up to about 10^10 cells per axis,
@@ -52,30 +52,52 @@ pub const DEFAULT_MIN_CELL_LIMIT: usize = 1 << 20;
 /// `order` is the identity; the structure detects it and then walks positions directly, with no
 /// indirection, sequentially in memory.
 ///
-/// # Periodicity (not implemented)
+/// # Periodic axes
 ///
-/// The design leaves room for periodic axes: the padding layer of a periodic axis would be
-/// replaced by a wrap of the cell coordinate (`c = 0` reads cell `n_d`, `c = n_d + 1` reads
-/// cell 1), and each stencil row would carry a shift vector (± the period) added to `x_i - x_j`.
-/// The rows are already precomputed per update (`rows`), which is where the wrap and shift go.
-/// Along a periodic x axis a row whose three cells straddle the wrap splits into two ranges.
+/// [`CellList::set_periodicity`] makes axes periodic from the next update on (default: none).
+/// A pair (i, j) is then a neighbour when the nearest image `r_ij =
+/// Periodicity::minimum_image(x_i - x_j)` is shorter than the radius, and the callbacks receive
+/// that `r_ij` and its squared norm. Every pair is visited exactly once per query.
+///
+/// On a periodic axis `d` of period `L` the grid spans exactly the period: `n_d = floor(L /
+/// (radius * (1 + 2^-16)))` cells of edge `L / n_d >= radius * (1 + 2^-16)` starting at the
+/// period's origin, with no padding; a particle's cell coordinate is `floor((x - origin) /
+/// edge)` wrapped into `0..n_d` (`rem_euclid`), so positions need not be folded into the period
+/// (the solver folds them once per step; in between they may drift a few cells outside). The
+/// stencil coordinates `c - 1, c, c + 1` wrap too; they are three distinct cells because an
+/// update refuses `n_d < 3` with [`NeighbourError::PeriodTooShort`] (and an invalid
+/// periodicity with [`NeighbourError::InvalidPeriodicity`]). Along a periodic x axis a stencil
+/// row that straddles the wrap is visited as two contiguous ranges (cells in increasing
+/// order). Non-periodic axes keep the bounding box and the padding layer. Because positions
+/// may sit outside the period, the image is not a property of the stencil row: the nearest
+/// image is taken per pair. One shortcut: when every position of the update lies inside the
+/// period and every period holds at least 4 cells, a stencil away from the wrap (cell
+/// coordinates `1..=n_d - 2` on the periodic axes, and for a point query the point inside the
+/// period) takes the raw pair vectors, which are then exactly the nearest images of every pair
+/// within the radius; the results are bitwise the same. As for the bounding box, the rounding
+/// argument of the margin holds for positions within about 10^10 cells of the period.
+///
+/// The periodic queries are a separate branch (taken once per query); without a periodic axis
+/// the update and the queries run the code they ran before periodicity existed.
 #[derive(Debug, Clone)]
 pub struct CellList<const D: usize> {
     /// Search radius of the last update, m.
     radius: Real,
     /// `radius^2`, m^2.
     radius2: Real,
-    /// Cell edge, m.
+    /// Cell edge, m (on non-periodic axes).
     cell_size: Real,
     /// `1 / cell_size`, 1/m.
     inv_cell: Real,
-    /// Lower corner of the bounding box (= lower corner of interior cell (1, 1, ..)), m.
+    /// Lower corner of the bounding box (= lower corner of interior cell (1, 1, ..)) on
+    /// non-periodic axes, the period's origin (= lower corner of cell 0) on periodic ones, m.
     min: Vector<D>,
-    /// Cells per axis, the two padding cells included.
+    /// Cells per axis: the two padding cells included on non-periodic axes, `n_d` on periodic ones.
     dims: [usize; D],
     /// Linear-index stride of each axis (`strides[0] = 1`).
     strides: [usize; D],
-    /// Linear offsets of the centre cells of the 3^(D-1) stencil rows, increasing.
+    /// Linear offsets of the centre cells of the 3^(D-1) stencil rows, increasing (used
+    /// without periodic axes only).
     rows: [isize; MAX_ROWS],
     /// Number of valid entries of `rows`.
     n_rows: usize,
@@ -93,6 +115,70 @@ pub struct CellList<const D: usize> {
     cells_per_particle: usize,
     /// Lower bound of the cell cap.
     min_cell_limit: usize,
+    /// Periodicity set by [`CellList::set_periodicity`], applied by the next update.
+    periodicity: Periodicity<D>,
+    /// Periodicity of the grid of the last successful update: the one the queries use.
+    active: Periodicity<D>,
+    /// Whether `active` has a periodic axis (selects the periodic query branch).
+    periodic: bool,
+    /// Whether every position of the last update lies inside the period on every periodic
+    /// axis and every period holds at least 4 cells. Then a stencil away from the wrap
+    /// (coordinates 1..=n_d - 2 on the periodic axes) can use the raw pair vectors: a raw
+    /// component is then below 2 cell edges <= L/2, so the raw vector is its own nearest image
+    /// whenever either is shorter than the radius.
+    folded: bool,
+    /// Inverse cell edge per axis, 1/m: `inv_cell` on non-periodic axes, `n_d / L_d` on
+    /// periodic ones (periodic branch only).
+    inv_axis: [Real; D],
+}
+
+/// The cell coordinates a stencil visits along one axis: up to two contiguous ranges
+/// `a..b`, in increasing order.
+#[derive(Debug, Clone, Copy)]
+struct AxisCells {
+    ranges: [(usize, usize); 2],
+    len: usize,
+}
+
+impl AxisCells {
+    const EMPTY: Self = Self { ranges: [(0, 0); 2], len: 0 };
+
+    #[inline(always)]
+    fn one(a: usize, b: usize) -> Self {
+        Self { ranges: [(a, b), (0, 0)], len: 1 }
+    }
+
+    /// `c - 1, c, c + 1` wrapped into `0..n` (`n >= 3`, `c < n`).
+    #[inline(always)]
+    fn wrapped(c: usize, n: usize) -> Self {
+        if n == 3 {
+            Self::one(0, 3)
+        } else if c == 0 {
+            Self { ranges: [(0, 2), (n - 1, n)], len: 2 }
+        } else if c == n - 1 {
+            Self { ranges: [(0, 1), (n - 2, n)], len: 2 }
+        } else {
+            Self::one(c - 1, c + 2)
+        }
+    }
+
+    #[inline(always)]
+    fn ranges(&self) -> &[(usize, usize)] {
+        &self.ranges[..self.len]
+    }
+}
+
+/// The cell coordinate `floor(u)` wrapped into `0..n`. Truncation is the floor for `u >= 0`
+/// (the common case: positions inside the period); `as` saturates, so any finite `u` gives a
+/// cell.
+#[inline(always)]
+fn wrap_coordinate(u: Real, n: usize) -> usize {
+    let mut k = if u >= 0.0 { u as i64 } else { u.floor() as i64 };
+    let n = n as i64;
+    if !(0..n).contains(&k) {
+        k = k.rem_euclid(n);
+    }
+    k as usize
 }
 
 impl<const D: usize> Default for CellList<D> {
@@ -103,7 +189,7 @@ impl<const D: usize> Default for CellList<D> {
 
 impl<const D: usize> CellList<D> {
     /// An empty cell list (radius 0 m until the first update) with the default cell cap
-    /// `max(8 n, 2^20)`.
+    /// `max(8 n, 2^20)` and no periodic axis.
     pub fn new() -> Self {
         const { assert!(D == 1 || D == 2 || D == 3, "CellList supports D = 1, 2 and 3") };
         let mut list = Self {
@@ -123,6 +209,11 @@ impl<const D: usize> CellList<D> {
             len: 0,
             cells_per_particle: DEFAULT_CELLS_PER_PARTICLE,
             min_cell_limit: DEFAULT_MIN_CELL_LIMIT,
+            periodicity: Periodicity::none(),
+            active: Periodicity::none(),
+            periodic: false,
+            folded: false,
+            inv_axis: [0.0; D],
         };
         list.set_grid(Vector::<D>::zeros(), [3; D]);
         list.starts.resize(list.cell_count() + 2, 0);
@@ -136,6 +227,24 @@ impl<const D: usize> CellList<D> {
         self.cells_per_particle = cells_per_particle;
         self.min_cell_limit = minimum;
         self
+    }
+
+    /// Sets the periodic axes (see the type's section "Periodic axes"). It takes effect at the
+    /// next [`NeighbourSearch::update`], which checks it (errors
+    /// [`NeighbourError::InvalidPeriodicity`] and [`NeighbourError::PeriodTooShort`]); until
+    /// then the queries keep the periodicity of the last successful update.
+    pub fn set_periodicity(&mut self, p: Periodicity<D>) {
+        self.periodicity = p;
+    }
+
+    /// The periodicity set by [`CellList::set_periodicity`] (default: none).
+    pub fn periodicity(&self) -> Periodicity<D> {
+        self.periodicity
+    }
+
+    /// The periodicity of the last successful update, the one the queries apply.
+    pub(crate) fn active_periodicity(&self) -> &Periodicity<D> {
+        &self.active
     }
 
     /// The largest number of cells allowed for `n` particles.
@@ -162,12 +271,14 @@ impl<const D: usize> CellList<D> {
         self.dims.iter().product()
     }
 
-    /// Cells per axis, the two padding cells included.
+    /// Cells per axis: on a non-periodic axis the two padding cells included, on a periodic
+    /// axis `n_d = floor(L / cell_size)` (no padding).
     pub fn grid_dims(&self) -> [usize; D] {
         self.dims
     }
 
-    /// Cell edge, m: the radius of the last update times `1 + 2^-16`.
+    /// Cell edge, m: the radius of the last update times `1 + 2^-16`. On a periodic axis the
+    /// edge is `L / n_d`, at least this.
     pub fn cell_size(&self) -> Real {
         self.cell_size
     }
@@ -221,93 +332,17 @@ impl<const D: usize> CellList<D> {
         ((x - self.min[d]) * self.inv_cell).floor() + 1.0
     }
 
-    /// Visits the particles of the contiguous sorted range `lo..hi`, skipping `skip`.
+    /// Cell of every particle and the stable counting sort of the particles by cell, with
+    /// `cell_index` mapping a position to its linear cell index (pure, so the parallel pass is
+    /// deterministic).
     #[inline(always)]
-    fn visit_range<F: FnMut(usize, Vector<D>, Real)>(
-        &self,
+    fn sort_by_cell<C: Fn(&Vector<D>) -> u32 + Sync + Send>(
+        &mut self,
         positions: &[Vector<D>],
-        x: &Vector<D>,
-        lo: usize,
-        hi: usize,
-        skip: usize,
-        f: &mut F,
+        cell_index: C,
     ) {
-        let r2max = self.radius2;
-        if self.identity {
-            for (j, xj) in (lo..hi).zip(&positions[lo..hi]) {
-                let d = x - xj;
-                let r2 = d.norm_squared();
-                if r2 < r2max && j != skip {
-                    f(j, d, r2);
-                }
-            }
-        } else {
-            for &j in &self.order[lo..hi] {
-                let j = j as usize;
-                let d = x - positions[j];
-                let r2 = d.norm_squared();
-                if r2 < r2max && j != skip {
-                    f(j, d, r2);
-                }
-            }
-        }
-    }
-}
-
-impl<const D: usize> NeighbourSearch<D> for CellList<D> {
-    fn update(&mut self, positions: &[Vector<D>], radius: Real) -> Result<(), NeighbourError> {
-        check_radius(radius)?;
         let n = positions.len();
-        if n > u32::MAX as usize {
-            return Err(NeighbourError::TooManyParticles { count: n, max: u32::MAX as usize });
-        }
-        let bbox = bounding_box(positions)?;
-        let cell_size = radius * (1.0 + CELL_MARGIN);
-        let inv_cell = 1.0 / cell_size;
-        let (min, dims) = match bbox {
-            None => (Vector::<D>::zeros(), [3; D]),
-            Some((lo, hi)) => {
-                let mut dims_f = [0.0; D];
-                for d in 0..D {
-                    // Interior cells: floor(extent / cell) + 1; the same formula as `coordinate`
-                    // (monotone rounding), so the particle at `hi` lands in the last one.
-                    dims_f[d] = ((hi[d] - lo[d]) * inv_cell).floor() + 3.0;
-                }
-                let cells: f64 = dims_f.iter().product();
-                let limit = self.cell_limit(n);
-                if cells.is_nan() || cells > limit as f64 {
-                    return Err(NeighbourError::TooManyCells {
-                        particles: n,
-                        extent: (hi - lo).iter().copied().collect(),
-                        cell_size,
-                        cells,
-                        limit,
-                    });
-                }
-                (lo, dims_f.map(|v| v as usize))
-            }
-        };
-
-        self.radius = radius;
-        self.radius2 = radius * radius;
-        self.cell_size = cell_size;
-        self.inv_cell = inv_cell;
-        self.len = n;
-        self.set_grid(min, dims);
         let n_cells = self.cell_count();
-
-        // Linear cell index of a particle. `(x - min) * inv_cell >= 0` inside the bounding box,
-        // so truncation is the floor of `coordinate` (and much cheaper than a libm `floor` call
-        // on x86-64 without SSE4.1).
-        let (min, inv_cell, strides) = (self.min, self.inv_cell, self.strides);
-        let cell_index = move |x: &Vector<D>| -> u32 {
-            let mut c = 0usize;
-            for d in 0..D {
-                c += (((x[d] - min[d]) * inv_cell) as usize + 1) * strides[d];
-            }
-            c as u32
-        };
-
         // Counting sort: counts at `c + 2`, prefix sum, then a stable scatter that advances
         // `starts[c + 1]` from the start of `c` to the start of `c + 1`.
         let starts = &mut self.starts;
@@ -344,6 +379,301 @@ impl<const D: usize> NeighbourSearch<D> for CellList<D> {
             *slot += 1;
         }
         self.identity = identity;
+    }
+
+    /// Visits the particles of the contiguous sorted range `lo..hi`, skipping `skip`.
+    #[inline(always)]
+    fn visit_range<F: FnMut(usize, Vector<D>, Real)>(
+        &self,
+        positions: &[Vector<D>],
+        x: &Vector<D>,
+        lo: usize,
+        hi: usize,
+        skip: usize,
+        f: &mut F,
+    ) {
+        let r2max = self.radius2;
+        if self.identity {
+            for (j, xj) in (lo..hi).zip(&positions[lo..hi]) {
+                let d = x - xj;
+                let r2 = d.norm_squared();
+                if r2 < r2max && j != skip {
+                    f(j, d, r2);
+                }
+            }
+        } else {
+            for &j in &self.order[lo..hi] {
+                let j = j as usize;
+                let d = x - positions[j];
+                let r2 = d.norm_squared();
+                if r2 < r2max && j != skip {
+                    f(j, d, r2);
+                }
+            }
+        }
+    }
+
+    /// [`CellList::visit_range`] with the nearest image of every pair vector.
+    #[inline(always)]
+    fn visit_range_periodic<F: FnMut(usize, Vector<D>, Real)>(
+        &self,
+        positions: &[Vector<D>],
+        x: &Vector<D>,
+        lo: usize,
+        hi: usize,
+        skip: usize,
+        f: &mut F,
+    ) {
+        let r2max = self.radius2;
+        let p = &self.active;
+        if self.identity {
+            for (j, xj) in (lo..hi).zip(&positions[lo..hi]) {
+                let d = p.minimum_image(x - xj);
+                let r2 = d.norm_squared();
+                if r2 < r2max && j != skip {
+                    f(j, d, r2);
+                }
+            }
+        } else {
+            for &j in &self.order[lo..hi] {
+                let j = j as usize;
+                let d = p.minimum_image(x - positions[j]);
+                let r2 = d.norm_squared();
+                if r2 < r2max && j != skip {
+                    f(j, d, r2);
+                }
+            }
+        }
+    }
+
+    /// Visits the stencil given per axis by `axes` (the periodic branch): rows by increasing
+    /// y, then z, coordinate in the order of `axes`, each row's x ranges in order. `raw`: the
+    /// raw pair vectors are the nearest images (see `folded`).
+    #[inline]
+    fn visit_stencil<F: FnMut(usize, Vector<D>, Real)>(
+        &self,
+        positions: &[Vector<D>],
+        x: &Vector<D>,
+        axes: &[AxisCells; D],
+        skip: usize,
+        raw: bool,
+        f: &mut F,
+    ) {
+        // Linear index of the x = 0 cell of every row, y fastest.
+        let mut bases = [0usize; MAX_ROWS];
+        let mut n_bases = 1;
+        for (axis, &stride) in axes.iter().zip(&self.strides).skip(1) {
+            let mut next = [0usize; MAX_ROWS];
+            let mut m = 0;
+            for &(a, b) in axis.ranges() {
+                for c in a..b {
+                    for &base in &bases[..n_bases] {
+                        next[m] = base + c * stride;
+                        m += 1;
+                    }
+                }
+            }
+            bases = next;
+            n_bases = m;
+        }
+        for &base in &bases[..n_bases] {
+            for &(a, b) in axes[0].ranges() {
+                let lo = self.starts[base + a] as usize;
+                let hi = self.starts[base + b] as usize;
+                if raw {
+                    self.visit_range(positions, x, lo, hi, skip, f);
+                } else {
+                    self.visit_range_periodic(positions, x, lo, hi, skip, f);
+                }
+            }
+        }
+    }
+
+    /// [`NeighbourSearch::for_each_neighbour`] with at least one periodic axis.
+    #[inline]
+    fn neighbours_periodic<F: FnMut(usize, Vector<D>, Real)>(
+        &self,
+        positions: &[Vector<D>],
+        i: usize,
+        f: &mut F,
+    ) {
+        let c = self.cell_of[i];
+        // Cell coordinates (u32 division: the cell count fits in u32).
+        let mut k = [0usize; D];
+        let mut rest = c;
+        for (kd, &n) in k.iter_mut().zip(&self.dims).take(D - 1) {
+            *kd = (rest % n as u32) as usize;
+            rest /= n as u32;
+        }
+        k[D - 1] = rest as usize;
+        let xi = positions[i];
+        // Away from the wrap on every periodic axis, the stencil is the non-periodic one: the
+        // precomputed rows, each one contiguous range.
+        let interior =
+            (0..D).all(|d| !self.active.is_axis_periodic(d) || (k[d] >= 1 && k[d] + 2 <= self.dims[d]));
+        if interior {
+            let c = c as usize;
+            for &row in &self.rows[..self.n_rows] {
+                let centre = c.wrapping_add_signed(row);
+                let lo = self.starts[centre - 1] as usize;
+                let hi = self.starts[centre + 2] as usize;
+                if self.folded {
+                    self.visit_range(positions, &xi, lo, hi, i, f);
+                } else {
+                    self.visit_range_periodic(positions, &xi, lo, hi, i, f);
+                }
+            }
+            return;
+        }
+        let mut axes = [AxisCells::EMPTY; D];
+        for (d, axis) in axes.iter_mut().enumerate() {
+            *axis = if self.active.is_axis_periodic(d) {
+                AxisCells::wrapped(k[d], self.dims[d])
+            } else {
+                // The padding layer keeps `k - 1` and `k + 1` inside the grid.
+                AxisCells::one(k[d] - 1, k[d] + 2)
+            };
+        }
+        self.visit_stencil(positions, &xi, &axes, i, false, f);
+    }
+
+    /// [`NeighbourSearch::for_each_within`] with at least one periodic axis (`x` finite).
+    #[inline(never)]
+    fn within_periodic<F: FnMut(usize, Vector<D>, Real)>(
+        &self,
+        positions: &[Vector<D>],
+        x: &Vector<D>,
+        f: &mut F,
+    ) {
+        let mut axes = [AxisCells::EMPTY; D];
+        // Raw pair vectors if x, like every particle, lies inside the period and the stencil
+        // is away from the wrap (see `folded`).
+        let mut raw = self.folded;
+        for (d, axis) in axes.iter_mut().enumerate() {
+            let u = ((x[d] - self.min[d]) * self.inv_axis[d]).floor();
+            *axis = if let Some(length) = self.active.length[d] {
+                let n = self.dims[d];
+                let k = wrap_coordinate(u, n);
+                raw &= x[d] >= self.min[d] && x[d] < self.min[d] + length && k >= 1 && k + 2 <= n;
+                AxisCells::wrapped(k, n)
+            } else {
+                // Clamped to the interior cells, as in the non-periodic branch.
+                let c = u + 1.0;
+                let l = (c - 1.0).max(1.0);
+                let h = (c + 1.0).min((self.dims[d] - 2) as Real);
+                if l > h {
+                    return;
+                }
+                AxisCells::one(l as usize, h as usize + 1)
+            };
+        }
+        self.visit_stencil(positions, x, &axes, usize::MAX, raw, f);
+    }
+}
+
+impl<const D: usize> NeighbourSearch<D> for CellList<D> {
+    fn update(&mut self, positions: &[Vector<D>], radius: Real) -> Result<(), NeighbourError> {
+        check_radius(radius)?;
+        let periodicity = self.periodicity;
+        periodicity.validate().map_err(|message| NeighbourError::InvalidPeriodicity { message })?;
+        let n = positions.len();
+        if n > u32::MAX as usize {
+            return Err(NeighbourError::TooManyParticles { count: n, max: u32::MAX as usize });
+        }
+        let cell_size = radius * (1.0 + CELL_MARGIN);
+        let inv_cell = 1.0 / cell_size;
+        // Cells of each periodic axis: exactly the period, edges >= cell_size.
+        let mut periodic_cells = [0.0; D];
+        for (d, cells) in periodic_cells.iter_mut().enumerate() {
+            if let Some(length) = periodicity.length[d] {
+                *cells = (length / cell_size).floor();
+                if *cells < 3.0 {
+                    return Err(NeighbourError::PeriodTooShort { axis: d, length, radius });
+                }
+            }
+        }
+        let periodic = periodicity.is_periodic();
+        let bbox = bounding_box(positions)?;
+        let (min, dims) = match bbox {
+            None if !periodic => (Vector::<D>::zeros(), [3; D]),
+            _ => {
+                let (lo, hi) = bbox.unwrap_or((Vector::<D>::zeros(), Vector::<D>::zeros()));
+                let mut min = lo;
+                let mut dims_f = [0.0; D];
+                for d in 0..D {
+                    if periodicity.is_axis_periodic(d) {
+                        min[d] = periodicity.origin[d];
+                        dims_f[d] = periodic_cells[d];
+                    } else {
+                        // Interior cells: floor(extent / cell) + 1; the same formula as
+                        // `coordinate` (monotone rounding), so the particle at `hi` lands in
+                        // the last one.
+                        dims_f[d] = ((hi[d] - lo[d]) * inv_cell).floor() + 3.0;
+                    }
+                }
+                let cells: f64 = dims_f.iter().product();
+                let limit = self.cell_limit(n);
+                if cells.is_nan() || cells > limit as f64 {
+                    return Err(NeighbourError::TooManyCells {
+                        particles: n,
+                        extent: (0..D).map(|d| periodicity.length[d].unwrap_or(hi[d] - lo[d])).collect(),
+                        cell_size,
+                        cells,
+                        limit,
+                    });
+                }
+                (min, dims_f.map(|v| v as usize))
+            }
+        };
+
+        self.radius = radius;
+        self.radius2 = radius * radius;
+        self.cell_size = cell_size;
+        self.inv_cell = inv_cell;
+        self.len = n;
+        self.set_grid(min, dims);
+        self.active = periodicity;
+        self.periodic = periodic;
+        self.folded = (0..D).all(|d| match periodicity.length[d] {
+            None => true,
+            Some(length) => {
+                dims[d] >= 4
+                    && bbox.is_none_or(|(lo, hi)| {
+                        lo[d] >= periodicity.origin[d] && hi[d] < periodicity.origin[d] + length
+                    })
+            }
+        });
+        self.inv_axis = std::array::from_fn(|d| match periodicity.length[d] {
+            Some(length) => dims[d] as Real / length,
+            None => inv_cell,
+        });
+
+        let (min, inv_cell, strides) = (self.min, self.inv_cell, self.strides);
+        if !periodic {
+            // Linear cell index of a particle. `(x - min) * inv_cell >= 0` inside the bounding
+            // box, so truncation is the floor of `coordinate` (and much cheaper than a libm
+            // `floor` call on x86-64 without SSE4.1).
+            self.sort_by_cell(positions, move |x: &Vector<D>| -> u32 {
+                let mut c = 0usize;
+                for d in 0..D {
+                    c += (((x[d] - min[d]) * inv_cell) as usize + 1) * strides[d];
+                }
+                c as u32
+            });
+        } else {
+            // Periodic axes: the coordinate wrapped into the period's cells; the others as above.
+            let (inv_axis, dims) = (self.inv_axis, self.dims);
+            let wraps: [bool; D] = std::array::from_fn(|d| periodicity.is_axis_periodic(d));
+            self.sort_by_cell(positions, move |x: &Vector<D>| -> u32 {
+                let mut c = 0usize;
+                for d in 0..D {
+                    let u = (x[d] - min[d]) * inv_axis[d];
+                    let k = if wraps[d] { wrap_coordinate(u, dims[d]) } else { u as usize + 1 };
+                    c += k * strides[d];
+                }
+                c as u32
+            });
+        }
         Ok(())
     }
 
@@ -359,6 +689,10 @@ impl<const D: usize> NeighbourSearch<D> for CellList<D> {
         mut f: F,
     ) {
         assert_eq!(positions.len(), self.len, "positions must be the slice passed to update");
+        if self.periodic {
+            self.neighbours_periodic(positions, i, &mut f);
+            return;
+        }
         let xi = positions[i];
         let c = self.cell_of[i] as usize;
         for &row in &self.rows[..self.n_rows] {
@@ -378,6 +712,10 @@ impl<const D: usize> NeighbourSearch<D> for CellList<D> {
     ) {
         assert_eq!(positions.len(), self.len, "positions must be the slice passed to update");
         if self.len == 0 || !x.iter().all(|v| v.is_finite()) {
+            return;
+        }
+        if self.periodic {
+            self.within_periodic(positions, x, &mut f);
             return;
         }
         // Stencil clamped to the interior cells (x may lie anywhere, outside the box too).
@@ -474,6 +812,38 @@ mod tests {
             cl.for_each_within(&p, &p[2], |j, _, _| found.push(j));
             assert!(found.contains(&1), "r = {r}: {found:?}");
         }
+    }
+
+    #[test]
+    fn periodic_axis_spans_the_period_without_padding() {
+        // x periodic over [-1, 1.5): floor(2.5 / (0.4 (1 + 2^-16))) = 6 cells of 2.5/6 m.
+        let mut cl = CellList::<2>::new();
+        cl.set_periodicity(Periodicity::none().with_axis(0, -1.0, 2.5));
+        let p = vec![
+            Vector::<2>::new(-1.0, 0.0),  // on the lower boundary: cell 0
+            Vector::<2>::new(1.5, 0.0),   // on the upper boundary, the same point: cell 0
+            Vector::<2>::new(1.6, 0.3),   // past the end: wraps to cell 0
+            Vector::<2>::new(-1.05, 0.0), // before the start: wraps to cell 5
+            Vector::<2>::new(0.3, 0.9),
+        ];
+        cl.update(&p, 0.4).unwrap();
+        assert_eq!(cl.grid_dims(), [6, 5]);
+        let coords = |i: usize| (cl.cell_of(i) % 6, cl.cell_of(i) / 6);
+        assert_eq!(coords(0), (0, 1));
+        assert_eq!(coords(1), (0, 1));
+        assert_eq!(coords(2), (0, 1));
+        assert_eq!(coords(3), (5, 1));
+        assert_eq!(coords(4), (3, 3));
+        assert!((cl.inv_axis[0] - 6.0 / 2.5).abs() < 1e-12 && cl.inv_axis[1] == cl.inv_cell);
+        let mut found = Vec::new();
+        cl.for_each_neighbour(&p, 3, |j, r, _| found.push((j, r)));
+        assert_eq!(found.iter().map(|f| f.0).collect::<Vec<_>>(), [0, 1, 2]);
+        assert!((found[1].1[0] - (-0.05)).abs() < 1e-12, "{found:?}");
+        // Back to no periodicity: the bounding box and padding again.
+        cl.set_periodicity(Periodicity::none());
+        cl.update(&p, 0.4).unwrap();
+        assert!(!cl.periodic);
+        assert_eq!(cl.grid_dims(), [9, 5]);
     }
 
     #[test]

@@ -54,4 +54,25 @@ pub enum NeighbourError {
         /// The largest supported number.
         max: usize,
     },
+    /// A periodic axis holds fewer than 3 cells of the search radius: the 3-cell stencil
+    /// would visit some cells twice, so the period must be at least 3 search radii.
+    #[error(
+        "the period of axis {axis} is {length} m, shorter than 3 cells of the search radius \
+         {radius} m; the period must be at least 3 search radii (3 * {radius} m * (1 + 2^-16))"
+    )]
+    PeriodTooShort {
+        /// The periodic axis (0 = x).
+        axis: usize,
+        /// Its period, m.
+        length: Real,
+        /// The search radius the cells are sized for, m (for a Verlet list: radius + skin).
+        radius: Real,
+    },
+    /// The periodicity given to `set_periodicity` failed `Periodicity::validate` (a period
+    /// that is not positive and finite, or a non-finite origin).
+    #[error("invalid periodicity: {message}")]
+    InvalidPeriodicity {
+        /// What `Periodicity::validate` said, naming the axis and the value.
+        message: String,
+    },
 }

@@ -10,6 +10,18 @@
 //! the thread count), so that sums over neighbours are bitwise reproducible.
 //!
 //! Both 2D and 3D are served by one code through the const generic `D`.
+//!
+//! # Periodic axes
+//!
+//! [`CellList`], [`VerletList`] and [`BruteForce`] take a [`sph_core::Periodicity`] with
+//! `set_periodicity` (default: no periodic axis, and then the code paths are those of a
+//! non-periodic search). The next update applies it. With periodic axes a pair (i, j) is a
+//! neighbour when the nearest image `r_ij = Periodicity::minimum_image(x_i - x_j)` is shorter
+//! than the radius; the callbacks receive that `r_ij`, and each pair is visited exactly once
+//! per query. Positions need not lie inside the period (the solver folds them back once per
+//! step): the cell coordinates wrap. The cell list needs at least 3 cells per period, i.e. a
+//! period of at least 3 search radii ([`NeighbourError::PeriodTooShort`]); an invalid
+//! periodicity is refused with [`NeighbourError::InvalidPeriodicity`].
 #![deny(missing_docs)]
 
 mod brute;
@@ -30,14 +42,18 @@ use sph_core::{Real, Vector};
 pub trait NeighbourSearch<const D: usize>: Send + Sync {
     /// Rebuilds the structure for `positions` (m) so that every pair closer than `radius` (m) is found.
     /// Errors on a non-finite position (naming the particle index and value) or non-positive/non-finite radius,
-    /// or when the bounding box would need an unreasonable number of cells (name the numbers).
+    /// or when the bounding box would need an unreasonable number of cells (name the numbers), or
+    /// when the periodicity set on the structure is invalid or (cell list) a period is shorter
+    /// than 3 search radii.
     fn update(&mut self, positions: &[Vector<D>], radius: Real) -> Result<(), NeighbourError>;
     /// The radius of the last update, m.
     fn radius(&self) -> Real;
     /// Calls `f(j, x_i - x_j, |x_i - x_j|^2)` for every j != i with |x_i - x_j|^2 < radius^2, in an order that
     /// depends only on the positions (deterministic, independent of thread count). `positions` must be the slice passed to `update`.
+    /// With periodic axes `x_i - x_j` is its nearest image (`Periodicity::minimum_image`); each j is visited once.
     fn for_each_neighbour<F: FnMut(usize, Vector<D>, Real)>(&self, positions: &[Vector<D>], i: usize, f: F);
-    /// Same for an arbitrary point x (all particles j with |x - x_j| < radius, including one at x itself).
+    /// Same for an arbitrary point x (all particles j with |x - x_j| < radius, including one at x itself;
+    /// with periodic axes `x - x_j` is its nearest image, and x may lie anywhere).
     fn for_each_within<F: FnMut(usize, Vector<D>, Real)>(&self, positions: &[Vector<D>], x: &Vector<D>, f: F);
 
     /// The number of neighbours j != i of particle `i` closer than the radius (a convenience over

@@ -4,10 +4,15 @@
 //! structure. Between builds a query costs only the list entries (about 1.2 times the true
 //! neighbours for a skin of 10% of the radius, against about 3 times for the 3^D cell stencil),
 //! and the rejection test in the hot loop is then mostly taken, so it predicts well.
+//!
+//! With periodic axes ([`VerletList::set_periodicity`]) the pairs are those whose nearest image
+//! is within radius + skin, and the displacement since the last build is measured to the
+//! nearest image too: a particle folded back across the period (moved by about one period in
+//! raw coordinates, not physically) does not force a rebuild.
 
 use crate::{CellList, NeighbourError, NeighbourSearch};
 use rayon::prelude::*;
-use sph_core::{Real, Vector};
+use sph_core::{Periodicity, Real, Vector};
 
 /// Particles per task when the list is built in parallel.
 const BLOCK: usize = 512;
@@ -16,6 +21,8 @@ const BLOCK: usize = 512;
 #[derive(Debug, Clone, Default)]
 pub struct VerletList<const D: usize> {
     cells: CellList<D>,
+    /// Periodicity of the last build (`None` before the first one).
+    built_periodicity: Option<Periodicity<D>>,
     /// Skin as a fraction of the radius.
     skin_fraction: Real,
     /// Radius the list guarantees (without skin), m.
@@ -46,7 +53,11 @@ impl<const D: usize> VerletList<D> {
 
     /// Makes the list hold every pair closer than `radius` (m) for `positions`. `generation`
     /// identifies the particle structure (see `ParticleSet::generation`): a different value
-    /// forces a rebuild. Returns whether the list was rebuilt.
+    /// forces a rebuild, as does a change of [`VerletList::set_periodicity`]. Returns whether
+    /// the list was rebuilt.
+    ///
+    /// With periodic axes the cell list is sized for radius + skin, so each period must hold
+    /// at least 3 (radius + skin) ([`NeighbourError::PeriodTooShort`] names that radius).
     pub fn update(
         &mut self,
         positions: &[Vector<D>],
@@ -54,6 +65,7 @@ impl<const D: usize> VerletList<D> {
         generation: u64,
     ) -> Result<bool, NeighbourError> {
         let stale = self.generation != Some(generation)
+            || self.built_periodicity != Some(self.cells.periodicity())
             || positions.len() != self.reference.len()
             || radius > self.radius
             || self.max_displacement2(positions) > 0.25 * self.skin * self.skin;
@@ -63,13 +75,27 @@ impl<const D: usize> VerletList<D> {
         Ok(stale)
     }
 
+    /// Sets the periodic axes, passed to the cell list; the next [`VerletList::update`]
+    /// rebuilds (and checks them, see [`crate::CellList::set_periodicity`]).
+    pub fn set_periodicity(&mut self, p: Periodicity<D>) {
+        self.cells.set_periodicity(p);
+    }
+
+    /// The periodicity set by [`VerletList::set_periodicity`] (default: none).
+    pub fn periodicity(&self) -> Periodicity<D> {
+        self.cells.periodicity()
+    }
+
+    /// The largest squared displacement since the last build, m^2: to the nearest image on the
+    /// periodic axes of that build.
     fn max_displacement2(&self, positions: &[Vector<D>]) -> Real {
-        positions
-            .par_iter()
-            .with_min_len(4096)
-            .zip(self.reference.par_iter())
-            .map(|(x, x0)| (x - x0).norm_squared())
-            .reduce(|| 0.0, Real::max)
+        let p = self.cells.active_periodicity();
+        let moved = positions.par_iter().with_min_len(4096).zip(self.reference.par_iter());
+        if p.is_periodic() {
+            moved.map(|(x, x0)| p.minimum_image(x - x0).norm_squared()).reduce(|| 0.0, Real::max)
+        } else {
+            moved.map(|(x, x0)| (x - x0).norm_squared()).reduce(|| 0.0, Real::max)
+        }
     }
 
     fn rebuild(
@@ -98,6 +124,7 @@ impl<const D: usize> VerletList<D> {
         self.reference.extend_from_slice(positions);
         self.radius = radius;
         self.skin = skin;
+        self.built_periodicity = Some(*self.cells.active_periodicity());
         self.generation = Some(generation);
         self.builds += 1;
         Ok(())
@@ -105,7 +132,9 @@ impl<const D: usize> VerletList<D> {
 
     /// The neighbour candidates of particle i: every j != i that was within radius + skin at
     /// the last build, a superset of the particles now within the radius. Callers filter by
-    /// their own pair criterion.
+    /// their own pair criterion; with periodic axes they must take the pair vector to the
+    /// nearest image, `periodicity().minimum_image(x_i - x_j)` (the periodicity of the last
+    /// successful update).
     #[inline]
     pub fn neighbours(&self, i: usize) -> &[u32] {
         &self.entries[self.offsets[i] as usize..self.offsets[i + 1] as usize]
