@@ -1,6 +1,6 @@
 //! Laminar viscosity of Lo & Shao (2002, Appl. Ocean Res. 24:275,
 //! doi:10.1016/S0141-1187(03)00002-6), as coded in DualSPHysics:
-//! a_i += m_j 4 nu (r_ij . grad_i W_ij) / ((rho_i + rho_j)(r^2 + eta^2)) v_ij.
+//! a_i += m_j 4 nu (r_ij . grad_i W_ij) / ((rho_i + rho_j) r^2) v_ij (no eta^2, see below).
 
 use super::Viscosity;
 use crate::Pair;
@@ -18,9 +18,9 @@ impl<const D: usize> Viscosity<D> for LoShao2002 {
 
     #[inline(always)]
     fn acceleration(&self, p: &Pair<D>) -> Vector<D> {
-        // r_ij . grad_i W = fw r^2.
-        let rg = p.fw * p.r2;
-        p.v_ij * (p.m_j * 4.0 * self.nu * rg * p.inv_r2_eta2 * p.inv_rho_sum)
+        // (r_ij . grad_i W) / r^2 = fw exactly, finite as r -> 0: no eta^2 regulariser needed
+        // (it would weaken the viscosity by 1.5% on a lattice at h = 1.5 dp).
+        p.v_ij * (p.m_j * 4.0 * self.nu * p.fw * p.inv_rho_sum)
     }
 
     /// dt <= 0.125 h^2 / nu (Morris, Fox & Zhu 1997).
