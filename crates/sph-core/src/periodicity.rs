@@ -59,7 +59,10 @@ impl<const D: usize> Periodicity<D> {
                     return Err(format!("period of axis {d} is {l} m; it must be finite and > 0"));
                 }
                 if !self.origin[d].is_finite() {
-                    return Err(format!("period origin of axis {d} is {}; it must be finite", self.origin[d]));
+                    return Err(format!(
+                        "period origin of axis {d} is {}; it must be finite",
+                        self.origin[d]
+                    ));
                 }
             }
         }

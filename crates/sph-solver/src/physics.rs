@@ -13,8 +13,8 @@ use crate::diffusion::DensityDiffusion;
 use crate::viscosity::Viscosity;
 use crate::{Pair, SolverError};
 use rayon::prelude::*;
-use sph_boundary::{BoundaryContext, BoundaryModel};
-use sph_core::{EquationOfState, ParticleKind, ParticleSet, Real, Vector};
+use sph_boundary::{BoundaryContext, BoundaryModel, WallCoupling};
+use sph_core::{EquationOfState, ParticleKind, ParticleSet, Periodicity, Real, Vector};
 use sph_kernels::Kernel;
 use sph_neighbours::{CellList, NeighbourSearch, VerletList};
 
@@ -53,6 +53,8 @@ pub struct PhysicsParams<const D: usize> {
     pub xsph_epsilon: Real,
     /// CFL number C of dt = C min(dt_force, dt_acoustic, dt_viscous), in (0, 1].
     pub cfl: Real,
+    /// Periodic axes of the domain (pair vectors are taken to the nearest image).
+    pub periodicity: Periodicity<D>,
 }
 
 impl<const D: usize> PhysicsParams<D> {
@@ -66,6 +68,9 @@ impl<const D: usize> PhysicsParams<D> {
         }
         if !self.gravity.iter().all(|g| g.is_finite()) {
             return Err(SolverError::config("gravity", format!("{:?}", self.gravity), "finite components"));
+        }
+        if let Err(message) = self.periodicity.validate() {
+            return Err(SolverError::config("periodicity", message, "finite origins and positive periods"));
         }
         Ok(())
     }
@@ -97,6 +102,8 @@ pub trait ForceModel<const D: usize>: Send + Sync {
     fn gravity(&self) -> Vector<D>;
     /// One line naming the kernel, viscosity, diffusion and boundary model.
     fn describe(&self) -> String;
+    /// Periodic axes of the domain.
+    fn periodicity(&self) -> Periodicity<D>;
 }
 
 /// WCSPH physics generic over kernel, viscosity and density diffusion (chosen once, at the
@@ -141,6 +148,11 @@ struct GatherContext<'a, const D: usize, K, V, Dd> {
     diff: Dd,
     eps: Real,
     gravity: Vector<D>,
+    /// Whether wall particles are neighbours of fluid particles ([`WallCoupling::Particles`]).
+    walls_in_sums: bool,
+    /// Periodic axes, applied to pair vectors only when `periodic`.
+    periodicity: Periodicity<D>,
+    periodic: bool,
 }
 
 impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> GatherContext<'_, D, K, V, Dd> {
@@ -154,7 +166,14 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
         let kappa2 = K::SUPPORT * K::SUPPORT;
         self.list.neighbours(i).iter().filter_map(move |&j| {
             let j = j as usize;
-            let r_ij = xi - self.pos[j];
+            if !self.walls_in_sums && self.kind[j] == ParticleKind::Boundary {
+                return None;
+            }
+            let r_ij = if self.periodic {
+                self.periodicity.minimum_image(xi - self.pos[j])
+            } else {
+                xi - self.pos[j]
+            };
             let r2 = r_ij.norm_squared();
             let hj = self.hs[j];
             let (h, inv_h) = if hj == hi {
@@ -222,7 +241,8 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
         (drho, acc + self.gravity, xs * self.eps, mu_max)
     }
 
-    /// Continuity rate of a wall particle whose density evolves (dynamic boundaries).
+    /// Continuity rate of a wall particle whose density evolves (dynamic boundaries; their
+    /// walls are always in the sums, so the filter of [`Self::pairs`] keeps every neighbour).
     #[inline(always)]
     fn wall_rate(&self, i: usize) -> Real {
         let vi = self.vel[i];
@@ -254,6 +274,10 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
         params: PhysicsParams<D>,
     ) -> Result<Self, SolverError> {
         params.validate()?;
+        let mut search = VerletList::new(SKIN_FRACTION)?;
+        search.set_periodicity(params.periodicity);
+        let mut sorter = CellList::new();
+        sorter.set_periodicity(params.periodicity);
         Ok(Self {
             kernel,
             viscosity,
@@ -261,8 +285,8 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
             eos,
             boundary,
             params,
-            search: VerletList::new(SKIN_FRACTION)?,
-            sorter: CellList::new(),
+            search,
+            sorter,
             derivs: Derivatives::default(),
             aux: Vec::new(),
             dt_stable: Real::INFINITY,
@@ -325,6 +349,9 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
             diff: self.diffusion,
             eps: self.params.xsph_epsilon,
             gravity: self.params.gravity,
+            walls_in_sums: self.boundary.coupling() == WallCoupling::Particles,
+            periodicity: self.params.periodicity,
+            periodic: self.params.periodicity.is_periodic(),
         };
         let walls_evolve = self.boundary.evolves_wall_density();
         let d = &mut self.derivs;
@@ -397,6 +424,16 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> For
         self.boundary.prepare(particles, &ctx);
         self.pair_factor_pass(particles);
         self.gather(particles);
+        if self.boundary.coupling() == WallCoupling::ForceOnly {
+            let ctx = BoundaryContext {
+                kernel: self.kernel,
+                search: self.search.cells(),
+                eos: &*self.eos,
+                gravity: self.params.gravity,
+                time,
+            };
+            self.boundary.add_forces(particles, &ctx, &mut self.derivs.accel);
+        }
         self.compute_time_step(particles);
         Ok(())
     }
@@ -423,6 +460,10 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> For
 
     fn gravity(&self) -> Vector<D> {
         self.params.gravity
+    }
+
+    fn periodicity(&self) -> Periodicity<D> {
+        self.params.periodicity
     }
 
     fn describe(&self) -> String {

@@ -69,6 +69,14 @@ impl<const D: usize> Solver<D> {
         self.time += dt;
         self.steps += 1;
         self.last_dt = dt;
+        let periodicity = self.model.periodicity();
+        if periodicity.is_periodic() {
+            self.particles
+                .positions_mut()
+                .par_iter_mut()
+                .with_min_len(4096)
+                .for_each(|x| *x = periodicity.wrap(*x));
+        }
         if !(dt.is_finite() && dt > 0.0) {
             return Err(SolverError::Unstable {
                 time: self.time,
@@ -88,6 +96,7 @@ impl<const D: usize> Solver<D> {
         let p = &self.particles;
         let (pos, vel, rho, kind) = (p.positions(), p.velocities(), p.densities(), p.kinds());
         let l = &self.limits;
+        let periodicity = self.model.periodicity();
         let fault = (0..p.len()).into_par_iter().with_min_len(4096).find_map_first(|i| {
             if kind[i] != ParticleKind::Fluid {
                 return None;
@@ -99,7 +108,9 @@ impl<const D: usize> Solver<D> {
                     format!("has a non-finite state (velocity {}, density {r})", format_vector(&v)),
                 ));
             }
-            if (0..D).any(|k| x[k] < l.domain_min[k] || x[k] > l.domain_max[k]) {
+            if (0..D).any(|k| {
+                !periodicity.is_axis_periodic(k) && (x[k] < l.domain_min[k] || x[k] > l.domain_max[k])
+            }) {
                 return Some((
                     i,
                     format!(

@@ -16,7 +16,7 @@ fn model<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>>
     gravity: Vector<D>,
 ) -> Box<dyn ForceModel<D>> {
     let eos = Box::new(Tait::new(1000.0, 20.0, 7.0).unwrap());
-    let params = PhysicsParams { gravity, xsph_epsilon: 0.5, cfl: 0.2 };
+    let params = PhysicsParams { gravity, xsph_epsilon: 0.5, cfl: 0.2, periodicity: Default::default() };
     Box::new(Wcsph::new(k, v, dd, eos, Box::new(DalrympleKnio2001), params).unwrap())
 }
 
