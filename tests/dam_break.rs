@@ -84,7 +84,11 @@ fn no_leakage_and_exact_mass_through_the_impact() {
             }
         }
     }
-    assert_eq!(sph_solver::diagnostics::summary(solver.particles()).mass, mass0);
+    // Particle masses never change; they differ (each particle fills its lattice cell at its
+    // hydrostatic density), so their sum depends on the particle order, which reordering
+    // changes: equal to rounding.
+    let mass = sph_solver::diagnostics::summary(solver.particles()).mass;
+    assert!((mass - mass0).abs() <= 1e-12 * mass0, "mass {mass} vs {mass0}");
 }
 
 /// The convergence study of docs/validation.md: H/dp = 20, 40, 80.

@@ -38,7 +38,11 @@ fn still_water_stays_hydrostatic_and_at_rest() {
     }
     let p = solver.particles();
     // Mass is carried by particles and is exact.
-    assert_eq!(summary(p).mass, mass0);
+    // Particle masses never change; they differ (each particle fills its lattice cell at its
+    // hydrostatic density), so their sum depends on the particle order, which reordering
+    // changes: equal to rounding.
+    let mass = summary(p).mass;
+    assert!((mass - mass0).abs() <= 1e-12 * mass0, "mass {mass} vs {mass0}");
     // No fluid particle inside or beyond a wall.
     for (x, &k) in p.positions().iter().zip(p.kinds()) {
         if k == ParticleKind::Fluid {

@@ -1,12 +1,16 @@
 //! From a validated [`Case`] to particles and a ready [`Solver`]: the one place where the
 //! concrete kernel, viscosity, density diffusion, boundary model and integrator are chosen.
 
+use crate::case::WallSlipName;
 use crate::case::{
     BoundaryName, Case, DiffusionConfig, EosConfig, IntegratorConfig, KernelName, ViscosityConfig,
 };
-use crate::geometry::{fill_box, tank_walls};
+use crate::geometry::{body_shape, fill_box, tank_walls};
+use crate::shapes::{body_particles, Shape2};
 use crate::CaseError;
-use sph_boundary::{BoundaryModel, DalrympleKnio2001};
+use sph_boundary::{
+    Adami2012, BoundaryModel, DalrympleKnio2001, English2022, MonaghanKos1999, WallSlip, WALL_NORMAL,
+};
 use sph_core::{EquationOfState, LinearEos, NewParticle, ParticleKind, ParticleSet, Real, Tait, Vector};
 use sph_kernels::{CubicSpline, Kernel, QuinticSpline, WendlandC2};
 use sph_solver::diffusion::{DensityDiffusion, Fourtakas2019, MolteniColagrossi2009, NoDiffusion};
@@ -68,25 +72,50 @@ pub fn eos(case: &Case) -> Result<Box<dyn EquationOfState>, CaseError> {
 }
 
 /// Lays out the particles of the case: fluid blocks at rest with hydrostatic density under
-/// their own top, and tank walls (hydrostatic under a block, rho0 elsewhere).
-pub fn particles<const D: usize>(case: &Case, eos: &dyn EquationOfState) -> ParticleSet<D> {
+/// their own top (less the lattice points within dp/2 of a body), tank walls and bodies
+/// (hydrostatic under a block, rho0 elsewhere), with the mirror vectors of every wall particle
+/// in the field [`sph_boundary::WALL_NORMAL`].
+pub fn particles<const D: usize>(
+    case: &Case,
+    eos: &dyn EquationOfState,
+) -> Result<ParticleSet<D>, CaseError> {
     let dp = case.dp;
     let h = case.h();
-    let g = case.gravity_magnitude();
-    let mass = case.rho0 * dp.powi(D as i32);
+    // Hydrostatic start-up under the downward component of gravity only (a channel driven by
+    // a horizontal body force starts at uniform density).
+    let g = (-case.gravity[D - 1]).max(0.0);
+    let volume = dp.powi(D as i32);
+    let mass = case.rho0 * volume;
     let geo = &case.geometry;
     let layers = wall_layers(case);
     let mut set = ParticleSet::<D>::new();
+    let normals = set.add_vector_field(WALL_NORMAL).map_err(|e| CaseError::invalid("geometry", e, "-"))?;
     let up = D - 1;
+    let shapes: Vec<Box<dyn Shape2>> = geo
+        .bodies
+        .iter()
+        .enumerate()
+        .map(|(b, body)| {
+            body_shape(body).map_err(|e| CaseError::invalid(format!("geometry.bodies[{b}]"), "-", e))
+        })
+        .collect::<Result<_, _>>()?;
+    let in_body = |x: &Vector<D>| {
+        let x2 = Vector::<2>::new(x[0], x[1]);
+        shapes.iter().any(|s| s.signed_distance(&x2) < 0.5 * dp)
+    };
     for block in &geo.fluid {
         let (lo, hi) = (vec_of::<D>(&block.min), vec_of::<D>(&block.max));
         for x in fill_box(&lo, &hi, dp) {
+            if D == 2 && in_body(&x) {
+                continue;
+            }
             let p = case.rho0 * g * (hi[up] - x[up]);
             let rho = eos.density(p);
             set.push(NewParticle {
                 position: x,
                 velocity: Vector::<D>::zeros(),
-                mass,
+                // The particle fills its lattice cell at its hydrostatic density: m/rho = dp^D.
+                mass: rho * volume,
                 density: rho,
                 pressure: p,
                 smoothing_length: h,
@@ -96,7 +125,7 @@ pub fn particles<const D: usize>(case: &Case, eos: &dyn EquationOfState) -> Part
     }
     let (tmin, tmax) = (vec_of::<D>(&geo.tank_min), vec_of::<D>(&geo.tank_max));
     let reach = layers as Real * dp;
-    for x in tank_walls(&tmin, &tmax, dp, layers, geo.closed_top) {
+    let hydrostatic = |x: &Vector<D>| {
         let mut p: Real = 0.0;
         for block in &geo.fluid {
             let under = (0..up).all(|k| x[k] >= block.min[k] - reach && x[k] <= block.max[k] + reach);
@@ -104,6 +133,19 @@ pub fn particles<const D: usize>(case: &Case, eos: &dyn EquationOfState) -> Part
                 p = p.max(case.rho0 * g * (block.max[up] - x[up]));
             }
         }
+        p
+    };
+    let periodic: [bool; D] = std::array::from_fn(|k| case.is_periodic(k));
+    let mut walls = tank_walls(&tmin, &tmax, dp, layers, geo.closed_top, periodic);
+    if D == 2 {
+        for shape in &shapes {
+            for (x, m) in body_particles(&**shape, dp, layers) {
+                walls.push((Vector::<D>::from_fn(|k, _| x[k]), Vector::<D>::from_fn(|k, _| m[k])));
+            }
+        }
+    }
+    for (x, mirror) in walls {
+        let p = hydrostatic(&x);
         set.push(NewParticle {
             position: x,
             velocity: Vector::<D>::zeros(),
@@ -113,8 +155,10 @@ pub fn particles<const D: usize>(case: &Case, eos: &dyn EquationOfState) -> Part
             smoothing_length: h,
             kind: ParticleKind::Boundary,
         });
+        let last = set.len() - 1;
+        set.vector_mut(normals)[last] = mirror;
     }
-    set
+    Ok(set)
 }
 
 /// The domain a healthy run stays in: the tank and its walls, with `geometry.headroom` above
@@ -143,9 +187,13 @@ pub fn limits<const D: usize>(case: &Case) -> Limits<D> {
 /// Builds the solver of a validated case; also returns facts for the log.
 pub fn solver<const D: usize>(case: &Case) -> Result<(Solver<D>, BuildInfo), CaseError> {
     let eos = eos(case)?;
-    let particles = particles::<D>(case, &*eos);
-    let params =
-        PhysicsParams { gravity: vec_of::<D>(&case.gravity), xsph_epsilon: case.xsph_epsilon, cfl: case.cfl };
+    let particles = particles::<D>(case, &*eos)?;
+    let params = PhysicsParams {
+        gravity: vec_of::<D>(&case.gravity),
+        xsph_epsilon: case.xsph_epsilon,
+        cfl: case.cfl,
+        periodicity: case.periodicity::<D>(),
+    };
     let c0 = case.sound_speed();
     let (model, nu_equivalent) = with_kernel::<D>(case, eos, params)?;
     let integrator: Box<dyn Integrator<D>> = match case.integrator {
@@ -229,8 +277,15 @@ fn finish<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>
     eos: Box<dyn EquationOfState>,
     params: PhysicsParams<D>,
 ) -> Result<Model<D>, CaseError> {
+    let slip = match case.wall_slip {
+        None | Some(WallSlipName::NoSlip) => WallSlip::NoSlip,
+        Some(WallSlipName::FreeSlip) => WallSlip::FreeSlip,
+    };
     let boundary: Box<dyn BoundaryModel<D, K>> = match case.boundary {
         BoundaryName::Dynamic => Box::new(DalrympleKnio2001),
+        BoundaryName::Monaghan => Box::new(MonaghanKos1999::new()),
+        BoundaryName::Mdbc => Box::new(English2022::new(slip)),
+        BoundaryName::Adami => Box::new(Adami2012::new(slip)),
     };
     let nu = v.equivalent_kinematic_viscosity(case.h(), case.sound_speed());
     Ok((Box::new(Wcsph::new(k, v, dd, eos, boundary, params)?), nu))

@@ -39,6 +39,11 @@ pub struct Case {
     pub xsph_epsilon: Real,
     /// Wall model.
     pub boundary: BoundaryName,
+    /// Velocity condition of the wall models that mirror the fluid velocity (`Mdbc`, `Adami`):
+    /// `NoSlip` or `FreeSlip` (default `NoSlip`). `Dynamic` walls are at rest and `Monaghan`
+    /// walls are frictionless; for them the field must be left out.
+    #[serde(default)]
+    pub wall_slip: Option<WallSlipName>,
     /// Time integrator.
     pub integrator: IntegratorConfig,
     /// CFL number, in (0, 1].
@@ -86,6 +91,16 @@ pub enum KernelName {
     WendlandC2,
     /// Quintic spline (Morris 1996), support 3h.
     QuinticSpline,
+}
+
+impl KernelName {
+    /// Support radius as a multiple of h.
+    pub fn support(self) -> Real {
+        match self {
+            KernelName::CubicSpline | KernelName::WendlandC2 => 2.0,
+            KernelName::QuinticSpline => 3.0,
+        }
+    }
 }
 
 /// Equation of state.
@@ -160,11 +175,42 @@ pub enum DiffusionConfig {
     },
 }
 
-/// Wall model.
+/// Wall model (see docs/boundaries.md).
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
 pub enum BoundaryName {
     /// Dalrymple & Knio (2001) dynamic boundary particles.
     Dynamic,
+    /// Monaghan & Kos (1999) repulsive boundary force.
+    Monaghan,
+    /// Modified dynamic boundary, English et al. (2022).
+    Mdbc,
+    /// Generalised wall, Adami, Hu & Adams (2012).
+    Adami,
+}
+
+impl BoundaryName {
+    /// Every wall model, in the order of the artefact table.
+    pub const ALL: [BoundaryName; 4] =
+        [BoundaryName::Dynamic, BoundaryName::Monaghan, BoundaryName::Mdbc, BoundaryName::Adami];
+
+    /// The name as written in case files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            BoundaryName::Dynamic => "Dynamic",
+            BoundaryName::Monaghan => "Monaghan",
+            BoundaryName::Mdbc => "Mdbc",
+            BoundaryName::Adami => "Adami",
+        }
+    }
+}
+
+/// Velocity condition of a wall that mirrors the fluid velocity.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+pub enum WallSlipName {
+    /// Zero velocity at the wall surface.
+    NoSlip,
+    /// Zero normal velocity only.
+    FreeSlip,
 }
 
 /// Time integrator.
@@ -198,9 +244,43 @@ pub struct Geometry {
     /// Layers of wall particles (default: enough to cover the kernel support).
     #[serde(default)]
     pub wall_layers: Option<usize>,
+    /// Which axes are periodic, one flag per axis (default none). A periodic axis has no walls
+    /// across it and wraps with the period `tank_max - tank_min`; the vertical axis cannot be
+    /// periodic.
+    #[serde(default)]
+    pub periodic: Option<Vec<bool>>,
+    /// Bodies made of wall particles inside the tank (2D only; default none).
+    #[serde(default)]
+    pub bodies: Vec<BodyConfig>,
     /// Fluid blocks, each filled on the lattice of spacing dp, at rest with hydrostatic
     /// density under its own top.
     pub fluid: Vec<FluidBlock>,
+}
+
+/// A body of fixed wall particles, in layers that follow its surface, with wall normals.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum BodyConfig {
+    /// A circular cylinder.
+    Cylinder {
+        /// Centre, m.
+        centre: Vec<Real>,
+        /// Radius, m (at least 2 dp).
+        radius: Real,
+    },
+    /// A NACA 4-digit section (Abbott & von Doenhoff 1959), closed trailing edge.
+    Naca {
+        /// The four digits, e.g. "0012".
+        code: String,
+        /// Chord, m.
+        chord: Real,
+        /// Angle of attack, degrees; positive raises the leading edge (which faces -x).
+        angle_of_attack: Real,
+        /// World position of the pivot, m.
+        pivot: Vec<Real>,
+        /// Chord fraction of the pivot along the chord line, in [0, 1] (0.5: mid-chord).
+        pivot_chord_fraction: Real,
+    },
 }
 
 /// A box of fluid.
@@ -249,6 +329,23 @@ pub enum Validation {
 }
 
 impl Case {
+    /// The periodic axes of the domain.
+    pub fn periodicity<const D: usize>(&self) -> sph_core::Periodicity<D> {
+        let g = &self.geometry;
+        let mut p = sph_core::Periodicity::<D>::none();
+        for (k, &periodic) in g.periodic.iter().flatten().enumerate().take(D) {
+            if periodic {
+                p = p.with_axis(k, g.tank_min[k], g.tank_max[k] - g.tank_min[k]);
+            }
+        }
+        p
+    }
+
+    /// Whether axis `k` is periodic.
+    pub fn is_periodic(&self, k: usize) -> bool {
+        self.geometry.periodic.as_ref().is_some_and(|p| p.get(k).copied().unwrap_or(false))
+    }
+
     /// Reads and validates a case file.
     pub fn from_file(path: &Path) -> Result<Self, CaseError> {
         Self::from_file_with(path, &[])
@@ -355,6 +452,16 @@ impl Case {
             ));
         }
         self.validate_geometry()?;
+        if let Some(slip) = self.wall_slip {
+            if matches!(self.boundary, BoundaryName::Dynamic | BoundaryName::Monaghan) {
+                return Err(CaseError::invalid(
+                    "wall_slip",
+                    format!("{slip:?}"),
+                    "left out for boundary Dynamic (walls at rest) and Monaghan (frictionless); \
+                     NoSlip or FreeSlip for Mdbc and Adami",
+                ));
+            }
+        }
         for (k, g) in self.gauges.iter().enumerate() {
             vector(&format!("gauges[{k}].position"), &g.position, d - 1)?;
             if g.name.is_empty() || g.name.contains(',') {
@@ -407,6 +514,69 @@ impl Case {
         }
         if g.fluid.is_empty() {
             return Err(CaseError::invalid("geometry.fluid", "[]", "at least one fluid block"));
+        }
+        if let Some(p) = &g.periodic {
+            if p.len() != d {
+                return Err(CaseError::invalid(
+                    "geometry.periodic",
+                    format!("{p:?}"),
+                    "one flag per axis (as many as the dimension)",
+                ));
+            }
+            if p[d - 1] {
+                return Err(CaseError::invalid(
+                    format!("geometry.periodic[{}]", d - 1),
+                    true,
+                    "false: the vertical axis carries the floor and cannot be periodic",
+                ));
+            }
+            // The neighbour search needs at least 3 cells of one search radius per period.
+            let radius = self.kernel.support() * self.h() * 1.1;
+            for (k, &periodic) in p.iter().enumerate() {
+                let len = g.tank_max[k] - g.tank_min[k];
+                if periodic && len < 3.0 * radius {
+                    return Err(CaseError::invalid(
+                        format!("geometry.periodic[{k}]"),
+                        format!("true with a period of {len} m"),
+                        "a period of at least 3 search radii (3.3 kappa h)",
+                    ));
+                }
+            }
+        }
+        for (b, body) in g.bodies.iter().enumerate() {
+            if d != 2 {
+                return Err(CaseError::invalid(
+                    format!("geometry.bodies[{b}]"),
+                    "a body",
+                    "bodies in 2D only",
+                ));
+            }
+            let inside = |field: String, x: &[Real]| -> Result<(), CaseError> {
+                vector(&field, x, d)?;
+                for (k, &xk) in x.iter().enumerate() {
+                    if xk <= g.tank_min[k] || xk >= g.tank_max[k] {
+                        return Err(CaseError::invalid(format!("{field}[{k}]"), xk, "inside the tank"));
+                    }
+                }
+                Ok(())
+            };
+            match body {
+                BodyConfig::Cylinder { centre, radius } => {
+                    inside(format!("geometry.bodies[{b}].centre"), centre)?;
+                    if !(radius.is_finite() && *radius >= 2.0 * self.dp) {
+                        return Err(CaseError::invalid(
+                            format!("geometry.bodies[{b}].radius"),
+                            radius,
+                            "a finite radius of at least 2 dp (m)",
+                        ));
+                    }
+                }
+                BodyConfig::Naca { pivot, .. } => {
+                    inside(format!("geometry.bodies[{b}].pivot"), pivot)?;
+                    crate::geometry::naca_shape(body)
+                        .map_err(|e| CaseError::invalid(format!("geometry.bodies[{b}]"), "Naca", e))?;
+                }
+            }
         }
         let eps = 1e-9 * self.dp;
         for (b, block) in g.fluid.iter().enumerate() {

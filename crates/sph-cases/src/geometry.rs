@@ -4,7 +4,14 @@
 //! Lattice convention: a box [min, max] holds the points min + (k + 1/2) dp, so each particle
 //! owns a cell of volume dp^D and the particle nearest a wall sits dp/2 from its surface.
 //! Wall particles continue the same lattice outwards, at dp/2, 3dp/2, ... behind the surface.
+//!
+//! Every wall particle comes with its mirror vector: from the particle to its mirror image
+//! across the nearest wall surface (see `sph_boundary::WALL_NORMAL`). For tank walls the
+//! nearest surface point is the particle clamped into the tank box, so particles in a corner
+//! region mirror through the corner. Bodies (2D) are built from [`crate::shapes`].
 
+use crate::case::BodyConfig;
+use crate::shapes::{Circle, Naca4, Shape2};
 use sph_core::{Real, Vector};
 
 /// Number of lattice points along an axis of length `len` (m) at spacing `dp` (m).
@@ -33,20 +40,24 @@ pub fn fill_box<const D: usize>(min: &Vector<D>, max: &Vector<D>, dp: Real) -> V
 
 /// Wall particles of a rectangular tank with inner corners `min`, `max` (m): `layers` layers
 /// behind the floor, the side walls and, if `closed_top`, the lid. The last axis is vertical.
-/// Side walls reach up to `max`. Corners are filled.
+/// Side walls reach up to `max`. Corners are filled. A `periodic` axis has no walls across it.
+/// Returns each particle with its mirror vector (m).
 pub fn tank_walls<const D: usize>(
     min: &Vector<D>,
     max: &Vector<D>,
     dp: Real,
     layers: usize,
     closed_top: bool,
-) -> Vec<Vector<D>> {
+    periodic: [bool; D],
+) -> Vec<(Vector<D>, Vector<D>)> {
     let t = layers as Real * dp;
     let mut lo = *min;
     let mut hi = *max;
     for k in 0..D {
-        lo[k] -= t;
-        hi[k] += t;
+        if !periodic[k] {
+            lo[k] -= t;
+            hi[k] += t;
+        }
     }
     if !closed_top {
         hi[D - 1] = max[D - 1];
@@ -54,8 +65,45 @@ pub fn tank_walls<const D: usize>(
     let tol = 1e-9 * dp;
     fill_box(&lo, &hi, dp)
         .into_iter()
-        .filter(|x| (0..D).any(|k| x[k] < min[k] - tol || x[k] > max[k] + tol))
+        .filter(|x| (0..D).any(|k| !periodic[k] && (x[k] < min[k] - tol || x[k] > max[k] + tol)))
+        .map(|x| {
+            let surface =
+                Vector::<D>::from_fn(|k, _| if periodic[k] { x[k] } else { x[k].clamp(min[k], max[k]) });
+            (x, (surface - x) * 2.0)
+        })
         .collect()
+}
+
+/// The NACA section of a [`BodyConfig::Naca`]; errors name the parameter.
+pub fn naca_shape(body: &BodyConfig) -> Result<Naca4, String> {
+    match body {
+        BodyConfig::Naca { code, chord, angle_of_attack, pivot, pivot_chord_fraction } => {
+            if pivot.len() != 2 {
+                return Err(format!("pivot has {} components, 2 expected", pivot.len()));
+            }
+            Naca4::new(
+                code,
+                *chord,
+                *angle_of_attack,
+                Vector::<2>::new(pivot[0], pivot[1]),
+                *pivot_chord_fraction,
+            )
+        }
+        BodyConfig::Cylinder { .. } => Err("not a NACA section".into()),
+    }
+}
+
+/// The outline of a body (2D).
+pub fn body_shape(body: &BodyConfig) -> Result<Box<dyn Shape2>, String> {
+    match body {
+        BodyConfig::Cylinder { centre, radius } => {
+            if centre.len() != 2 {
+                return Err(format!("centre has {} components, 2 expected", centre.len()));
+            }
+            Ok(Box::new(Circle { centre: Vector::<2>::new(centre[0], centre[1]), radius: *radius }))
+        }
+        BodyConfig::Naca { .. } => Ok(Box::new(naca_shape(body)?)),
+    }
 }
 
 #[cfg(test)]
@@ -73,16 +121,38 @@ mod tests {
     #[test]
     fn walls_surround_the_tank_without_overlap() {
         let (min, max, dp) = (Vector::<2>::new(0.0, 0.0), Vector::<2>::new(1.0, 0.6), 0.1);
-        let w = tank_walls(&min, &max, dp, 3, false);
+        let w: Vec<_> = tank_walls(&min, &max, dp, 3, false, [false; 2]).into_iter().map(|w| w.0).collect();
         // 3 layers below (16 wide incl. corners) + 2 side walls of 3 x 6.
         assert_eq!(w.len(), 16 * 3 + 2 * 3 * 6);
         let fluid = fill_box(&min, &max, dp);
         for x in &w {
             assert!(fluid.iter().all(|f| (f - x).norm() > 0.5 * dp));
         }
-        let closed = tank_walls(&min, &max, dp, 2, true);
+        let closed = tank_walls(&min, &max, dp, 2, true, [false; 2]);
         assert_eq!(closed.len(), 14 * 10 - 10 * 6);
-        let w3 = tank_walls(&Vector::<3>::zeros(), &Vector::<3>::new(0.4, 0.3, 0.2), 0.1, 1, false);
+        let w3 =
+            tank_walls(&Vector::<3>::zeros(), &Vector::<3>::new(0.4, 0.3, 0.2), 0.1, 1, false, [false; 3]);
         assert_eq!(w3.len(), 6 * 5 * 3 - 4 * 3 * 2);
+        // A periodic channel: floor and lid only, 10 columns of 2 + 2 layers.
+        let channel = tank_walls(&min, &max, dp, 2, true, [true, false]);
+        assert_eq!(channel.len(), 10 * 4);
+    }
+
+    #[test]
+    fn mirror_vectors_reach_across_the_surface() {
+        let (min, max, dp) = (Vector::<2>::new(0.0, 0.0), Vector::<2>::new(1.0, 0.6), 0.1);
+        for (x, m) in tank_walls(&min, &max, dp, 3, false, [false; 2]) {
+            let image = x + m;
+            // The image is inside the tank, as far from the surface as the particle outside.
+            assert!(image.x >= -1e-12 && image.x <= 1.0 + 1e-12 && image.y >= -1e-12, "{x:?} -> {image:?}");
+            let mid = x + m * 0.5;
+            let on_surface = mid.x.abs() < 1e-12 || (mid.x - 1.0).abs() < 1e-12 || mid.y.abs() < 1e-12;
+            assert!(on_surface, "{x:?}: midpoint {mid:?} not on the surface");
+        }
+        // First-layer floor particle: mirror vector (0, dp).
+        let floor = tank_walls(&min, &max, dp, 1, false, [false; 2]);
+        let (_, m) =
+            floor.iter().find(|(x, _)| (x.x - 0.45).abs() < 1e-9 && (x.y + 0.05).abs() < 1e-9).unwrap();
+        assert!((m - Vector::<2>::new(0.0, 0.1)).norm() < 1e-12);
     }
 }

@@ -6,12 +6,14 @@
 //! writes VTK snapshots, CSV diagnostics and validation plots.
 #![deny(missing_docs)]
 
+pub mod artefact;
 pub mod build;
 pub mod case;
 pub mod geometry;
 pub mod output;
 pub mod overrides;
 pub mod run;
+pub mod shapes;
 pub mod validation;
 
 use thiserror::Error;

@@ -42,11 +42,96 @@ enum Command {
         #[arg(long = "set", value_name = "FIELD=VALUE")]
         sets: Vec<String>,
     },
+    /// Measure the boundary-layer artefact of every wall model: runs a still tank, a still
+    /// tank with bodies and a periodic Poiseuille channel with each model and writes
+    /// artefact.md, artefact.csv, artefact_bins.csv and artefact.png.
+    Artefact {
+        /// The still-tank case (2D): tank-wall gaps and hydrostatic wall pressure.
+        #[arg(default_value = "cases/still_water_2d.ron")]
+        tank: PathBuf,
+        /// The still tank with bodies (2D): body gaps and effective thickness.
+        #[arg(default_value = "cases/artefact_bodies_2d.ron")]
+        bodies: PathBuf,
+        /// The Poiseuille channel case (2D, periodic in x, floor and lid, laminar viscosity).
+        #[arg(default_value = "cases/poiseuille_2d.ron")]
+        channel: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out/artefact")]
+        out: PathBuf,
+        /// Divide dp of both cases by this factor (1: the case files' resolution).
+        #[arg(long, default_value_t = 1.0)]
+        refine: f64,
+        /// Wall models to run (default all): Dynamic, Monaghan, Mdbc, Adami.
+        #[arg(long = "model", value_name = "NAME")]
+        models: Vec<String>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+}
+
+fn set_threads(threads: Option<usize>) -> Result<(), String> {
+    if let Some(n) = threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .map_err(|e| format!("cannot start {n} threads: {e}"))?;
+    }
+    Ok(())
+}
+
+fn artefact(
+    paths: [PathBuf; 3],
+    out: PathBuf,
+    refine: f64,
+    models: Vec<String>,
+    threads: Option<usize>,
+) -> Result<(), String> {
+    use sph_cases::artefact;
+    use sph_cases::case::{BoundaryName, Case};
+    set_threads(threads)?;
+    let models = if models.is_empty() {
+        BoundaryName::ALL.to_vec()
+    } else {
+        models
+            .iter()
+            .map(|m| {
+                BoundaryName::ALL.iter().copied().find(|b| b.as_str().eq_ignore_ascii_case(m)).ok_or_else(
+                    || format!("invalid value for `--model`: {m} (allowed: Dynamic, Monaghan, Mdbc, Adami)"),
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()?
+    };
+    let load = |p: &PathBuf| {
+        Case::from_file(p).and_then(|c| artefact::refined(&c, refine)).map_err(|e| e.to_string())
+    };
+    let cases = artefact::ArtefactCases {
+        tank: load(&paths[0])?,
+        bodies: load(&paths[1])?,
+        channel: load(&paths[2])?,
+    };
+    let results = artefact::run_all(&cases, &models, true);
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let command = command.replacen(&std::env::args().next().unwrap_or_default(), "sph-cases", 1);
+    artefact::write_report(&results, &cases, &out, &command).map_err(|e| e.to_string())?;
+    let md = std::fs::read_to_string(out.join("artefact.md")).map_err(|e| e.to_string())?;
+    println!("{md}");
+    println!("written to {}", out.display());
+    Ok(())
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Command::Artefact { tank, bodies, channel, out, refine, models, threads } => {
+            match artefact([tank, bodies, channel], out, refine, models, threads) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
         Command::Run { case, out, end_time, max_steps, no_vtk, quiet, threads, sets } => {
             let sets = match sets.iter().map(|s| parse_assignment(s)).collect::<Result<Vec<_>, _>>() {
                 Ok(s) => s,
@@ -55,11 +140,9 @@ fn main() -> ExitCode {
                     return ExitCode::FAILURE;
                 }
             };
-            if let Some(n) = threads {
-                if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
-                    eprintln!("error: cannot start {n} threads: {e}");
-                    return ExitCode::FAILURE;
-                }
+            if let Err(e) = set_threads(threads) {
+                eprintln!("error: {e}");
+                return ExitCode::FAILURE;
             }
             let name = match sph_cases::case::Case::from_file_with(&case, &sets) {
                 Ok(c) => c.name,

@@ -18,6 +18,7 @@ pub mod vtk;
 
 pub use self::csv::{read_reference_csv, CsvWriter, DEFAULT_FLUSH_EVERY};
 pub use self::plot::{
-    line_plot, scatter_field_plot, PlotError, Series, SeriesStyle, PLOT_HEIGHT, PLOT_WIDTH,
+    bar_chart, line_plot, scatter_field_plot, BarPanel, PlotError, Series, SeriesStyle, PLOT_HEIGHT,
+    PLOT_WIDTH,
 };
 pub use self::vtk::{write_vtu, PvdSeries};

@@ -624,3 +624,88 @@ mod tests {
         assert_eq!(significant(0.0), "0");
     }
 }
+
+/// One panel of a [`bar_chart`]: groups along x, one bar per series in each group.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BarPanel {
+    /// Panel title.
+    pub title: String,
+    /// Label of the value axis.
+    pub y_label: String,
+    /// Group names along x.
+    pub groups: Vec<String>,
+    /// (legend label, one value per group); non-finite values draw no bar.
+    pub series: Vec<(String, Vec<Real>)>,
+}
+
+/// Grouped bar charts, side by side in one PNG of `PLOT_WIDTH * panels.len()` x `PLOT_HEIGHT`
+/// pixels (e.g. the artefact measures of every wall model). The value axis starts at zero
+/// (or below, for negative values).
+///
+/// # Errors
+/// As [`line_plot`].
+pub fn bar_chart(path: &Path, panels: &[BarPanel]) -> Result<(), PlotError> {
+    ensure_font()?;
+    let width = PLOT_WIDTH * panels.len().max(1) as u32;
+    let root = BitMapBackend::new(path, (width, PLOT_HEIGHT)).into_drawing_area();
+    root.fill(&WHITE).map_err(drawing)?;
+    let areas = root.split_evenly((1, panels.len().max(1)));
+    for (panel, area) in panels.iter().zip(areas.iter()) {
+        let values = panel.series.iter().flat_map(|s| s.1.iter().copied()).filter(|v| v.is_finite());
+        let (lo, hi) = finite_extent(values).unwrap_or((0.0, 1.0));
+        let (lo, hi) = (lo.min(0.0), hi.max(0.0));
+        let pad = 0.08 * (hi - lo).max(1e-12);
+        let y_range = (if lo < 0.0 { lo - pad } else { 0.0 })..(hi + pad);
+        let groups = panel.groups.len().max(1);
+        let mut chart = ChartBuilder::on(area)
+            .caption(&panel.title, (FONT, DESC_SIZE + 2))
+            .margin(MARGIN)
+            .x_label_area_size(X_LABEL_AREA)
+            .y_label_area_size(Y_LABEL_AREA)
+            .build_cartesian_2d(0.0..groups as Real, y_range)
+            .map_err(drawing)?;
+        let names = panel.groups.clone();
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(groups * 2 + 1)
+            .x_label_formatter(&|x: &Real| {
+                let k = x.floor();
+                if (x - k - 0.5).abs() < 1e-6 && (k as usize) < names.len() {
+                    names[k as usize].clone()
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc(panel.y_label.as_str())
+            .label_style((FONT, LABEL_SIZE))
+            .axis_desc_style((FONT, DESC_SIZE))
+            .light_line_style(RGBColor(235, 235, 235))
+            .bold_line_style(RGBColor(200, 200, 200))
+            .draw()
+            .map_err(drawing)?;
+        let n = panel.series.len().max(1) as Real;
+        let bar = 0.8 / n;
+        for (s, (label, vals)) in panel.series.iter().enumerate() {
+            let colour = PALETTE[s % PALETTE.len()];
+            let rects = vals.iter().enumerate().filter(|(_, v)| v.is_finite()).map(move |(g, &v)| {
+                let x0 = g as Real + 0.1 + s as Real * bar;
+                Rectangle::new([(x0, 0.0), (x0 + 0.9 * bar, v)], colour.filled())
+            });
+            chart
+                .draw_series(rects)
+                .map_err(drawing)?
+                .label(label.as_str())
+                .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], colour.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FONT, LABEL_SIZE))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(drawing)?;
+    }
+    root.present().map_err(drawing)?;
+    Ok(())
+}
