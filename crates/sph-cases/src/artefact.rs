@@ -706,6 +706,7 @@ pub fn write_report(
         y_label: "G".into(),
         groups: surfaces.iter().map(|s| s.0.clone()).collect(),
         series: Vec::new(),
+        y_max: None,
     };
     let mut err_panel = crate::output::BarPanel {
         title: "wall-pressure and Poiseuille errors".into(),
@@ -714,6 +715,8 @@ pub fn write_report(
             .chain(POISEUILLE_TIMES.iter().map(|t| format!("Poiseuille t={t}")))
             .collect(),
         series: Vec::new(),
+        // The frictionless repulsive wall is off the scale in the channel; cut at 25%.
+        y_max: Some(25.0),
     };
     for r in results {
         let gaps = model_surfaces(r).iter().map(|s| s.as_ref().map_or(Real::NAN, |s| s.gap_ratio)).collect();

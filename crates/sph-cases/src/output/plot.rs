@@ -636,6 +636,8 @@ pub struct BarPanel {
     pub groups: Vec<String>,
     /// (legend label, one value per group); non-finite values draw no bar.
     pub series: Vec<(String, Vec<Real>)>,
+    /// Top of the value axis: taller bars are cut there and labelled with their value.
+    pub y_max: Option<Real>,
 }
 
 /// Grouped bar charts, side by side in one PNG of `PLOT_WIDTH * panels.len()` x `PLOT_HEIGHT`
@@ -651,7 +653,9 @@ pub fn bar_chart(path: &Path, panels: &[BarPanel]) -> Result<(), PlotError> {
     root.fill(&WHITE).map_err(drawing)?;
     let areas = root.split_evenly((1, panels.len().max(1)));
     for (panel, area) in panels.iter().zip(areas.iter()) {
-        let values = panel.series.iter().flat_map(|s| s.1.iter().copied()).filter(|v| v.is_finite());
+        let cap = panel.y_max.unwrap_or(Real::INFINITY);
+        let values =
+            panel.series.iter().flat_map(|s| s.1.iter().map(|v| v.min(cap))).filter(|v| v.is_finite());
         let (lo, hi) = finite_extent(values).unwrap_or((0.0, 1.0));
         let (lo, hi) = (lo.min(0.0), hi.max(0.0));
         let pad = 0.08 * (hi - lo).max(1e-12);
@@ -690,13 +694,19 @@ pub fn bar_chart(path: &Path, panels: &[BarPanel]) -> Result<(), PlotError> {
             let colour = PALETTE[s % PALETTE.len()];
             let rects = vals.iter().enumerate().filter(|(_, v)| v.is_finite()).map(move |(g, &v)| {
                 let x0 = g as Real + 0.1 + s as Real * bar;
-                Rectangle::new([(x0, 0.0), (x0 + 0.9 * bar, v)], colour.filled())
+                Rectangle::new([(x0, 0.0), (x0 + 0.9 * bar, v.min(cap))], colour.filled())
             });
             chart
                 .draw_series(rects)
                 .map_err(drawing)?
                 .label(label.as_str())
                 .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], colour.filled()));
+            let cut =
+                vals.iter().enumerate().filter(|(_, v)| v.is_finite() && **v > cap).map(move |(g, &v)| {
+                    let x0 = g as Real + 0.1 + s as Real * bar;
+                    Text::new(format!("{v:.0}"), (x0, 0.97 * cap), (FONT, LABEL_SIZE).into_font())
+                });
+            chart.draw_series(cut).map_err(drawing)?;
         }
         chart
             .configure_series_labels()
