@@ -117,3 +117,51 @@ fn command_line_overrides_go_through_the_same_checks() {
     let e = Case::from_file_with(&path, &set("boundary", "Mirror")).unwrap_err().to_string();
     assert_names(&e, &["boundary", "Mirror"]);
 }
+
+#[test]
+fn wall_model_fields_are_checked() {
+    // Every model name is accepted from the command line.
+    let path = common::root().join("cases/still_water_2d.ron");
+    let set = |k: &str, v: &str| vec![(k.to_string(), v.to_string())];
+    for m in ["Dynamic", "Monaghan", "Mdbc", "Adami"] {
+        Case::from_file_with(&path, &set("boundary", m)).unwrap();
+    }
+    // A slip condition for a model that has none.
+    let t = base().replace("boundary: Dynamic,", "boundary: Dynamic,\n    wall_slip: Some(FreeSlip),");
+    assert_names(&refused(&t), &["`wall_slip`", "FreeSlip", "Mdbc and Adami"]);
+    let t = base().replace("boundary: Dynamic,", "boundary: Adami,\n    wall_slip: Some(FreeSlip),");
+    Case::from_ron(&t).unwrap();
+}
+
+#[test]
+fn periodic_axes_are_checked() {
+    let with = |p: &str| {
+        base()
+            .replace("tank_max: [0.4, 0.3],", &format!("tank_max: [0.4, 0.3],\n        periodic: Some({p}),"))
+    };
+    assert_names(&refused(&with("[false, true]")), &["`geometry.periodic[1]`", "vertical"]);
+    assert_names(&refused(&with("[true]")), &["`geometry.periodic`", "one flag per axis"]);
+    // A period shorter than three search radii.
+    let t = with("[true, false]").replace("tank_max: [0.4, 0.3]", "tank_max: [0.02, 0.3]").replace(
+        "FluidBlock(min: [0.0, 0.0], max: [0.4, 0.2])",
+        "FluidBlock(min: [0.0, 0.0], max: [0.02, 0.2])",
+    );
+    assert_names(&refused(&t), &["`geometry.periodic[0]`", "0.02", "3 search radii"]);
+    Case::from_ron(&with("[true, false]")).unwrap();
+}
+
+#[test]
+fn bodies_are_checked() {
+    let with = |b: &str| {
+        base().replace("tank_max: [0.4, 0.3],", &format!("tank_max: [0.4, 0.3],\n        bodies: [{b}],"))
+    };
+    let t = with(
+        "Naca(code: \"12\", chord: 0.1, angle_of_attack: 5.0, pivot: [0.2, 0.1], pivot_chord_fraction: 0.5)",
+    );
+    assert_names(&refused(&t), &["`geometry.bodies[0]`", "12"]);
+    let t = with("Cylinder(centre: [0.2, 0.1], radius: 0.001)");
+    assert_names(&refused(&t), &["`geometry.bodies[0].radius`", "0.001", "2 dp"]);
+    let t = with("Cylinder(centre: [0.5, 0.1], radius: 0.02)");
+    assert_names(&refused(&t), &["`geometry.bodies[0].centre[0]`", "0.5", "inside the tank"]);
+    Case::from_ron(&with("Cylinder(centre: [0.2, 0.1], radius: 0.02)")).unwrap();
+}
