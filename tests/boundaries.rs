@@ -122,13 +122,8 @@ fn body_gap_ratio_of_mdbc_and_adami_is_below_dynamic() {
     }
 }
 
-/// A dam break in a short tank (4a long, H/dp = 20) hits the far wall and runs up it. At no
-/// step does any fluid particle centre get on or behind a wall surface, for DBC and Monaghan.
-/// mDBC and Adami do not pass this yet (issue 4 stays open on it): after the impact, thin
-/// films at low density (p < 0) next to a wall drift into it, since a wall that mirrors the
-/// fluid pressure (clamped at zero) never pushes harder than the fluid around it; both runs
-/// then stop as unstable (t = 0.27 s). Their outcome is printed, not asserted, until a
-/// no-penetration term is added.
+/// A dam break in a short tank (4a long, H/dp = 20) hits the far wall and runs up it; at no
+/// step does any fluid particle centre get on or behind a wall surface, for every model.
 #[test]
 fn dam_break_impact_never_leaks_through_a_wall() {
     let base = common::case("dam_break_2d.ron");
@@ -172,8 +167,7 @@ fn dam_break_impact_never_leaks_through_a_wall() {
             closest / c.dp,
             stopped.as_ref().map_or(String::new(), |e| format!("; stopped: {e}"))
         );
-        let leaked = closest <= 0.0 || stopped.is_some();
-        if leaked && matches!(model, BoundaryName::Dynamic | BoundaryName::Monaghan) {
+        if closest <= 0.0 || stopped.is_some() {
             failures.push(format!(
                 "{}: {:.4} dp at t = {when:.3} s {stopped:?}",
                 model.as_str(),

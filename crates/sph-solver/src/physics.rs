@@ -3,7 +3,11 @@
 //!
 //! For particle i (sums over neighbours j, r_ij = x_i - x_j, h_ij = (h_i + h_j)/2):
 //! - continuity: d rho_i/dt = sum_j m_j v_ij . grad_i W_ij (+ density diffusion, fluid j);
-//! - momentum: dv_i/dt = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) grad_i W_ij + viscosity + g;
+//! - momentum: dv_i/dt = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) grad_i W_ij + viscosity + g
+//!   (against a wall particle j, p_i is taken as max(p_i, 0): the fluid's tension does not
+//!   pull it into walls);
+//! - continuity with a wall particle uses the wall's own velocity (zero: walls are fixed), not
+//!   the velocity the boundary model gives it for the viscous term;
 //! - XSPH: dx_i/dt = v_i + epsilon sum_j m_j (v_j - v_i) / rho_ij W_ij (fluid j).
 //!
 //! Each particle reads its neighbours and writes only its own entries, in an order fixed by
@@ -201,8 +205,18 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
             let v_ij = vi - self.vel[j];
             let vr = v_ij.dot(&r_ij);
             let (m_j, aj) = (self.mass[j], self.aux[j]);
-            drho += m_j * fw * vr;
-            acc -= grad_w * (m_j * (ai.p_rho2 + aj.p_rho2));
+            // Walls are at rest. The velocity a boundary model gives its wall particles is
+            // what the viscous term sees (the mirror image of the fluid's, for no-slip); the
+            // continuity equation needs the wall's own velocity, zero. With the mirrored one a
+            // film leaving a wall saw twice its separation speed and tore apart.
+            let vr_c = if self.kind[j] == ParticleKind::Boundary { vi.dot(&r_ij) } else { vr };
+            drho += m_j * fw * vr_c;
+            // A wall never feels the fluid's tension: against a wall particle a negative fluid
+            // pressure counts as zero, so a film at p < 0 is not pulled into the wall (walls
+            // that mirror the fluid pressure, mDBC and Adami, leaked through it otherwise).
+            let p_rho2_i =
+                if self.kind[j] == ParticleKind::Boundary { ai.p_rho2.max(0.0) } else { ai.p_rho2 };
+            acc -= grad_w * (m_j * (p_rho2_i + aj.p_rho2));
             // Both pair reciprocals from one division.
             let (r2_eta2, rho_sum) = (r2 + 0.01 * h * h, rhoi + self.rho[j]);
             let inv_both = 1.0 / (r2_eta2 * rho_sum);
