@@ -138,4 +138,8 @@ impl<const D: usize, K: Kernel<D>> BoundaryModel<D, K> for Adami2012 {
     }
 
     fn after_update(&mut self, _particles: &mut ParticleSet<D>, _eos: &dyn EquationOfState) {}
+
+    fn walls_feel_tension(&self) -> bool {
+        false
+    }
 }

@@ -143,4 +143,8 @@ impl<const D: usize, K: Kernel<D>> BoundaryModel<D, K> for English2022 {
     }
 
     fn after_update(&mut self, _particles: &mut ParticleSet<D>, _eos: &dyn EquationOfState) {}
+
+    fn walls_feel_tension(&self) -> bool {
+        false
+    }
 }

@@ -124,6 +124,14 @@ pub trait BoundaryModel<const D: usize, K: Kernel<D>>: Send + Sync + std::fmt::D
         WallCoupling::Particles
     }
 
+    /// Whether a fluid particle at negative pressure is pulled towards wall particles (true by
+    /// default). Models whose wall pressure mirrors the fluid's and is clamped at zero (mDBC,
+    /// Adami) say false: against their wall particles a negative fluid pressure counts as
+    /// zero, otherwise a film at p < 0 drifts into the wall.
+    fn walls_feel_tension(&self) -> bool {
+        true
+    }
+
     /// Adds the model's own force per unit mass (m/s^2) on fluid particles to `accel`, after
     /// the fluid's sums. Nothing by default.
     fn add_forces(

@@ -4,8 +4,8 @@
 //! For particle i (sums over neighbours j, r_ij = x_i - x_j, h_ij = (h_i + h_j)/2):
 //! - continuity: d rho_i/dt = sum_j m_j v_ij . grad_i W_ij (+ density diffusion, fluid j);
 //! - momentum: dv_i/dt = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) grad_i W_ij + viscosity + g
-//!   (against a wall particle j, p_i is taken as max(p_i, 0): the fluid's tension does not
-//!   pull it into walls);
+//!   (against a wall particle j of a model whose walls do not feel tension, mDBC and Adami,
+//!   p_i is taken as max(p_i, 0));
 //! - continuity with a wall particle uses the wall's own velocity (zero: walls are fixed), not
 //!   the velocity the boundary model gives it for the viscous term;
 //! - XSPH: dx_i/dt = v_i + epsilon sum_j m_j (v_j - v_i) / rho_ij W_ij (fluid j).
@@ -154,6 +154,8 @@ struct GatherContext<'a, const D: usize, K, V, Dd> {
     gravity: Vector<D>,
     /// Whether wall particles are neighbours of fluid particles ([`WallCoupling::Particles`]).
     walls_in_sums: bool,
+    /// Whether a negative fluid pressure acts against wall particles.
+    walls_feel_tension: bool,
     /// Periodic axes, applied to pair vectors only when `periodic`.
     periodicity: Periodicity<D>,
     periodic: bool,
@@ -211,11 +213,14 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
             // film leaving a wall saw twice its separation speed and tore apart.
             let vr_c = if self.kind[j] == ParticleKind::Boundary { vi.dot(&r_ij) } else { vr };
             drho += m_j * fw * vr_c;
-            // A wall never feels the fluid's tension: against a wall particle a negative fluid
-            // pressure counts as zero, so a film at p < 0 is not pulled into the wall (walls
-            // that mirror the fluid pressure, mDBC and Adami, leaked through it otherwise).
-            let p_rho2_i =
-                if self.kind[j] == ParticleKind::Boundary { ai.p_rho2.max(0.0) } else { ai.p_rho2 };
+            // Walls that mirror the fluid pressure (mDBC, Adami) feel no tension: against their
+            // particles a negative fluid pressure counts as zero, so a film at p < 0 is not
+            // pulled into the wall (they leaked through it otherwise).
+            let p_rho2_i = if !self.walls_feel_tension && self.kind[j] == ParticleKind::Boundary {
+                ai.p_rho2.max(0.0)
+            } else {
+                ai.p_rho2
+            };
             acc -= grad_w * (m_j * (p_rho2_i + aj.p_rho2));
             // Both pair reciprocals from one division.
             let (r2_eta2, rho_sum) = (r2 + 0.01 * h * h, rhoi + self.rho[j]);
@@ -364,6 +369,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
             eps: self.params.xsph_epsilon,
             gravity: self.params.gravity,
             walls_in_sums: self.boundary.coupling() == WallCoupling::Particles,
+            walls_feel_tension: self.boundary.walls_feel_tension(),
             periodicity: self.params.periodicity,
             periodic: self.params.periodicity.is_periodic(),
         };
