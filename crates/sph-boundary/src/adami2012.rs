@@ -17,10 +17,7 @@
 //! [`crate::WALL_NORMAL`]). A wall particle with no fluid in its support gets p = 0,
 //! rho = rho0 and zero velocity.
 
-use crate::{
-    check_wall_densities, register_wall_volumes, wall_normals, BoundaryContext, BoundaryError, BoundaryModel,
-    WallSlip,
-};
+use crate::{initialise_mirror_walls, wall_normals, BoundaryContext, BoundaryError, BoundaryModel, WallSlip};
 use rayon::prelude::*;
 use sph_core::{EquationOfState, FieldHandle, ParticleKind, ParticleSet, Real, Vector};
 use sph_kernels::Kernel;
@@ -53,18 +50,10 @@ impl<const D: usize, K: Kernel<D>> BoundaryModel<D, K> for Adami2012 {
         particles: &mut ParticleSet<D>,
         eos: &dyn EquationOfState,
     ) -> Result<(), BoundaryError> {
-        check_wall_densities(particles, "adami")?;
         if self.slip == WallSlip::FreeSlip {
             self.normals = Some(wall_normals(particles, "adami")?);
         }
-        self.volumes = Some(register_wall_volumes(particles, eos.reference_density())?);
-        let f = particles.fields_mut();
-        for i in 0..f.kind.len() {
-            if f.kind[i] == ParticleKind::Boundary {
-                f.density[i] = eos.reference_density();
-                f.pressure[i] = 0.0;
-            }
-        }
+        self.volumes = Some(initialise_mirror_walls(particles, eos, "adami")?);
         Ok(())
     }
 

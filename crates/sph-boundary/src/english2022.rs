@@ -23,10 +23,7 @@
 //! mirrored.
 
 use crate::interpolation::{interpolate, FluidView, Order};
-use crate::{
-    check_wall_densities, register_wall_volumes, wall_normals, BoundaryContext, BoundaryError, BoundaryModel,
-    WallSlip,
-};
+use crate::{initialise_mirror_walls, wall_normals, BoundaryContext, BoundaryError, BoundaryModel, WallSlip};
 use rayon::prelude::*;
 use sph_core::{EquationOfState, FieldHandle, ParticleKind, ParticleSet, Real, Vector};
 use sph_kernels::Kernel;
@@ -61,16 +58,8 @@ impl<const D: usize, K: Kernel<D>> BoundaryModel<D, K> for English2022 {
         particles: &mut ParticleSet<D>,
         eos: &dyn EquationOfState,
     ) -> Result<(), BoundaryError> {
-        check_wall_densities(particles, "mdbc")?;
         self.normals = Some(wall_normals(particles, "mdbc")?);
-        self.volumes = Some(register_wall_volumes(particles, eos.reference_density())?);
-        let f = particles.fields_mut();
-        for i in 0..f.kind.len() {
-            if f.kind[i] == ParticleKind::Boundary {
-                f.density[i] = eos.reference_density();
-                f.pressure[i] = 0.0;
-            }
-        }
+        self.volumes = Some(initialise_mirror_walls(particles, eos, "mdbc")?);
         Ok(())
     }
 

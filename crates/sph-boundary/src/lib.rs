@@ -195,6 +195,26 @@ pub(crate) fn register_wall_volumes<const D: usize>(
     Ok(handle)
 }
 
+/// Start-up of the models that set wall density from the fluid: checks the wall densities,
+/// registers the fixed wall volumes ([`WALL_VOLUME`]) and starts every wall particle at
+/// rho0 and zero pressure (the first `prepare` sets them). Returns the volume field.
+pub(crate) fn initialise_mirror_walls<const D: usize>(
+    particles: &mut ParticleSet<D>,
+    eos: &dyn EquationOfState,
+    model: &'static str,
+) -> Result<sph_core::FieldHandle, BoundaryError> {
+    check_wall_densities(particles, model)?;
+    let volumes = register_wall_volumes(particles, eos.reference_density())?;
+    let f = particles.fields_mut();
+    for i in 0..f.kind.len() {
+        if f.kind[i] == ParticleKind::Boundary {
+            f.density[i] = eos.reference_density();
+            f.pressure[i] = 0.0;
+        }
+    }
+    Ok(volumes)
+}
+
 /// Spacing of the wall particles, m, from the mass and density of the first one ((m/rho)^(1/D)).
 pub(crate) fn wall_spacing<const D: usize>(particles: &ParticleSet<D>, rho0: Real) -> Option<Real> {
     let kind = particles.kinds();

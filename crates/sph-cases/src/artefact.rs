@@ -39,6 +39,29 @@ struct Segment {
     bins: usize,
 }
 
+impl Segment {
+    /// The length along the segment that is measured: side walls stop 2h below the still
+    /// level (the meniscus), floor and lid are measured whole, m.
+    fn usable_length(&self, geo: &TankGeometry, h: Real) -> Real {
+        if self.normal[0] != 0.0 {
+            (geo.level - 2.0 * h - geo.floor).max(0.0)
+        } else {
+            (self.b - self.a).norm()
+        }
+    }
+
+    /// Sample points every `spacing` over the first `usable` metres, at the centres of the
+    /// intervals: (distance from `a`, point).
+    fn samples(&self, usable: Real, spacing: Real) -> impl Iterator<Item = (Real, Vector<2>)> + '_ {
+        let along = (self.b - self.a).normalize();
+        let n = (usable / spacing).floor() as usize;
+        (0..n).map(move |k| {
+            let s = (k as Real + 0.5) * spacing;
+            (s, self.a + along * s)
+        })
+    }
+}
+
 /// Mean gap of one bin.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BinGap {
@@ -184,15 +207,9 @@ pub fn measure_tank(case: &Case, particles: &ParticleSet<2>) -> Result<TankMeasu
     // Tank walls: samples every dp/2; the side walls stop 2h below the still level.
     let mut walls_all = Acc::default();
     for seg in &geo.segments {
-        let len = (seg.b - seg.a).norm();
-        let along = (seg.b - seg.a) / len;
-        let is_side = seg.normal[0] != 0.0;
-        let usable = if is_side { (geo.level - 2.0 * h - geo.floor).max(0.0) } else { len };
-        let n = (usable / (0.5 * dp)).floor() as usize;
+        let usable = seg.usable_length(&geo, h);
         let mut acc = vec![Acc::default(); seg.bins];
-        for k in 0..n {
-            let s_len = (k as Real + 0.5) * 0.5 * dp;
-            let s = seg.a + along * s_len;
+        for (s_len, s) in seg.samples(usable, 0.5 * dp) {
             if let Some(j) = nearest_fluid(&c, particles, &s) {
                 let d = (pos[j] - s).dot(&seg.normal);
                 let bin = ((s_len / usable * seg.bins as Real) as usize).min(seg.bins - 1);
@@ -282,13 +299,7 @@ fn pressure_probes(
     let pre = p.pressures();
     let (mut values, mut exact) = (Vec::new(), Vec::new());
     for seg in geo.segments.iter().filter(|s| s.name != "lid") {
-        let len = (seg.b - seg.a).norm();
-        let along = (seg.b - seg.a) / len;
-        let is_side = seg.normal[0] != 0.0;
-        let usable = if is_side { (geo.level - 2.0 * h - geo.floor).max(0.0) } else { len };
-        let count = (usable / dp).floor() as usize;
-        for k in 0..count {
-            let s = seg.a + along * ((k as Real + 0.5) * dp);
+        for (_, s) in seg.samples(seg.usable_length(geo, h), dp) {
             values.push(match case.kernel {
                 KernelName::CubicSpline => probe(&CubicSpline, c, &view, &s, h, pre),
                 KernelName::WendlandC2 => probe(&WendlandC2, c, &view, &s, h, pre),

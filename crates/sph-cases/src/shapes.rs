@@ -662,6 +662,23 @@ fn resample_chain(chain: &[Vector<2>], closed: bool, dp: Real) -> Vec<Vector<2>>
     out
 }
 
+/// Whether a particle already kept lies closer than `crowd` to `x` (whose grid cell of edge
+/// `crowd` is `cell`).
+fn crowded(
+    grid: &HashMap<(i64, i64), Vec<usize>>,
+    kept: &[(Vector<2>, Vector<2>)],
+    x: &Vector<2>,
+    crowd: Real,
+    cell: (i64, i64),
+) -> bool {
+    let (i, j) = cell;
+    (i - 1..=i + 1).any(|a| {
+        (j - 1..=j + 1).any(|b| {
+            grid.get(&(a, b)).is_some_and(|ids| ids.iter().any(|&id| (kept[id].0 - x).norm() < crowd))
+        })
+    })
+}
+
 /// Wall particles of a body: `layers` layers conforming to the surface, spacing about dp (m) along
 /// each layer and dp between layers.
 ///
@@ -675,7 +692,9 @@ fn resample_chain(chain: &[Vector<2>], closed: bool, dp: Real) -> Vec<Vector<2>>
 /// depth d_k exactly along the line from its nearest surface point; a point is then dropped if it
 /// is not inside, if its signed distance is more than dp/4 from -d_k, or if it lies closer than
 /// 0.6 dp to a particle already kept (layers are built outermost first). Only the layers are
-/// built; the body core deeper than the last layer stays empty.
+/// built; the body core deeper than the last layer stays empty. Last, the points of
+/// [`Shape2::thin_core`] (the medial line of parts too thin for a layer) are added where no
+/// particle lies within 0.6 dp.
 ///
 /// Returns, for each particle, its position (m) and its mirror vector m = 2 (closest_point(x) - x)
 /// (m; points out of the body, |m| = 2 x depth).
@@ -728,13 +747,7 @@ pub fn body_particles(shape: &dyn Shape2, dp: Real, layers: usize) -> Vec<(Vecto
                     continue;
                 }
                 let (i, j) = key(&x);
-                let crowded = (i - 1..=i + 1).any(|a| {
-                    (j - 1..=j + 1).any(|b| {
-                        grid.get(&(a, b))
-                            .is_some_and(|ids| ids.iter().any(|&id| (out[id].0 - x).norm() < crowd))
-                    })
-                });
-                if crowded {
+                if crowded(&grid, &out, &x, crowd, (i, j)) {
                     continue;
                 }
                 let mirror = (shape.closest_point(&x) - x) * 2.0;
@@ -745,12 +758,7 @@ pub fn body_particles(shape: &dyn Shape2, dp: Real, layers: usize) -> Vec<(Vecto
     }
     for x in shape.thin_core(dp) {
         let (i, j) = key(&x);
-        let crowded = (i - 1..=i + 1).any(|a| {
-            (j - 1..=j + 1).any(|b| {
-                grid.get(&(a, b)).is_some_and(|ids| ids.iter().any(|&id| (out[id].0 - x).norm() < crowd))
-            })
-        });
-        if crowded || shape.signed_distance(&x) >= 0.0 {
+        if crowded(&grid, &out, &x, crowd, (i, j)) || shape.signed_distance(&x) >= 0.0 {
             continue;
         }
         grid.entry((i, j)).or_default().push(out.len());
