@@ -20,7 +20,7 @@
 
 use crate::build;
 use crate::case::{BoundaryName, Case, KernelName};
-use crate::geometry::body_shape;
+use crate::geometry::{body_shape, body_shapes};
 use crate::shapes::Shape2;
 use crate::CaseError;
 use sph_boundary::interpolation::{interpolate, FluidView};
@@ -159,14 +159,7 @@ fn tank_geometry(case: &Case) -> Result<TankGeometry, CaseError> {
             bins: 4,
         });
     }
-    let bodies = g
-        .bodies
-        .iter()
-        .enumerate()
-        .map(|(b, body)| {
-            body_shape(body).map_err(|e| CaseError::invalid(format!("geometry.bodies[{b}]"), "-", e))
-        })
-        .collect::<Result<_, _>>()?;
+    let bodies = body_shapes(case)?;
     Ok(TankGeometry { segments, bodies, level, floor: y0 })
 }
 

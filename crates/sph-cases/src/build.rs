@@ -5,8 +5,8 @@ use crate::case::WallSlipName;
 use crate::case::{
     BoundaryName, Case, DiffusionConfig, EosConfig, IntegratorConfig, KernelName, ViscosityConfig,
 };
-use crate::geometry::{body_shape, fill_box, tank_walls};
-use crate::shapes::{body_particles, Shape2};
+use crate::geometry::{body_shapes, fill_box, tank_walls};
+use crate::shapes::body_particles;
 use crate::CaseError;
 use sph_boundary::{
     Adami2012, BoundaryModel, DalrympleKnio2001, English2022, MonaghanKos1999, WallSlip, WALL_NORMAL,
@@ -91,14 +91,7 @@ pub fn particles<const D: usize>(
     let mut set = ParticleSet::<D>::new();
     let normals = set.add_vector_field(WALL_NORMAL).map_err(|e| CaseError::invalid("geometry", e, "-"))?;
     let up = D - 1;
-    let shapes: Vec<Box<dyn Shape2>> = geo
-        .bodies
-        .iter()
-        .enumerate()
-        .map(|(b, body)| {
-            body_shape(body).map_err(|e| CaseError::invalid(format!("geometry.bodies[{b}]"), "-", e))
-        })
-        .collect::<Result<_, _>>()?;
+    let shapes = body_shapes(case)?;
     let in_body = |x: &Vector<D>| {
         let x2 = Vector::<2>::new(x[0], x[1]);
         shapes.iter().any(|s| s.signed_distance(&x2) < 0.5 * dp)

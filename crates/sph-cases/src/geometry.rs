@@ -10,8 +10,9 @@
 //! nearest surface point is the particle clamped into the tank box, so particles in a corner
 //! region mirror through the corner. Bodies (2D) are built from [`crate::shapes`].
 
-use crate::case::BodyConfig;
+use crate::case::{BodyConfig, Case};
 use crate::shapes::{Circle, Naca4, Shape2};
+use crate::CaseError;
 use sph_core::{Real, Vector};
 
 /// Number of lattice points along an axis of length `len` (m) at spacing `dp` (m).
@@ -104,6 +105,18 @@ pub fn body_shape(body: &BodyConfig) -> Result<Box<dyn Shape2>, String> {
         }
         BodyConfig::Naca { .. } => Ok(Box::new(naca_shape(body)?)),
     }
+}
+
+/// The outlines of every body of the case; errors name the body.
+pub fn body_shapes(case: &Case) -> Result<Vec<Box<dyn Shape2>>, CaseError> {
+    case.geometry
+        .bodies
+        .iter()
+        .enumerate()
+        .map(|(b, body)| {
+            body_shape(body).map_err(|e| CaseError::invalid(format!("geometry.bodies[{b}]"), "-", e))
+        })
+        .collect()
 }
 
 #[cfg(test)]
