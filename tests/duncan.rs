@@ -1,6 +1,7 @@
 //! Duncan's hydrofoil (issue 6), coarse: c/dp = 10, about 4,000 fluid particles, 9 s of flow.
 //! Waves form behind the foil, their wavelength is within 10% of the linear 2 pi U^2 / g, and
-//! the lift (vertical load less buoyancy) is positive.
+//! the lift (vertical load less buoyancy) is positive. The gap between the foil and the fluid
+//! (the boundary-layer artefact, measured in flow from the run's VTK snapshots) stays small.
 
 mod common;
 
@@ -23,7 +24,8 @@ fn a_coarse_hydrofoil_makes_waves_of_the_linear_wavelength_and_lifts() {
     .collect();
     let path = common::root().join("cases/duncan_hydrofoil_2d.ron");
     let case = Case::from_file_with(&path, &sets).unwrap();
-    let opts = common::options("duncan-coarse");
+    let mut opts = common::options("duncan-coarse");
+    opts.write_vtk = true;
     let report = run_case(&case, path.parent().unwrap(), &opts).expect("the hydrofoil runs");
     let w = report.waves.expect("a wave report");
     eprintln!(
@@ -54,6 +56,19 @@ fn a_coarse_hydrofoil_makes_waves_of_the_linear_wavelength_and_lifts() {
     {
         assert!(opts.out_dir.join(file).exists(), "{file}");
     }
+    // The artefact in flow, from the snapshots read back: Adami's gap around the foil stays
+    // below the bound its still-water test asserts (0.3), and the foil looks neither 10%
+    // thicker nor 15% thinner than it is (in flow the fluid comes closer than dp/2: G < 0).
+    let (gaps, snapshots) = sph_cases::sweep::gaps_of_run(&case, &opts.out_dir, 5.5).expect("gaps");
+    let foil = &gaps.surfaces[0];
+    eprintln!(
+        "foil in flow: G = {:.3}, t_eff/t = {:.3} over {snapshots} snapshots",
+        foil.gap_ratio,
+        foil.thickness_ratio.unwrap()
+    );
+    assert!(snapshots >= 10, "{snapshots} snapshots");
+    assert_eq!(gaps.bins.len(), 10);
+    assert!(foil.gap_ratio.abs() < 0.3 && (0.85..1.1).contains(&foil.thickness_ratio.unwrap()), "{foil:?}");
     // Both followed particles travel downstream past the foil at about U.
     let paths = std::fs::read_to_string(opts.out_dir.join("paths.csv")).unwrap();
     for k in [0.0, 1.0] {

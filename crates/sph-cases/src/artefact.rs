@@ -227,12 +227,29 @@ pub fn measure_tank(case: &Case, particles: &ParticleSet<2>) -> Result<TankMeasu
         thickness: None,
         thickness_ratio: None,
     });
-    for shape in &geo.bodies {
+    body_gaps(&geo.bodies, particles, &c, dp, h, &mut bins, &mut surfaces);
+    let (probe_pressure, probe_exact, pressure_scale) = pressure_probes(case, particles, &geo, &c);
+    let (pressure_error, probes) = rms_error(&probe_pressure, &probe_exact, pressure_scale);
+    Ok(TankMeasure { bins, surfaces, pressure_error, probes, probe_pressure, probe_exact, pressure_scale })
+}
+
+/// Appends the per-bin and whole-surface gaps of each body to `bins` and `surfaces`.
+fn body_gaps(
+    bodies: &[Box<dyn Shape2>],
+    particles: &ParticleSet<2>,
+    c: &CellList<2>,
+    dp: Real,
+    h: Real,
+    bins: &mut Vec<BinGap>,
+    surfaces: &mut Vec<SurfaceGap>,
+) {
+    let pos = particles.positions();
+    for shape in bodies {
         let names = shape.bin_names();
         let mut acc = vec![Acc::default(); names.len()];
         let mut all = Acc::default();
         for sample in shape.surface_samples(0.5 * dp) {
-            if let Some(j) = nearest_fluid(&c, particles, &sample.point) {
+            if let Some(j) = nearest_fluid(c, particles, &sample.point) {
                 let d = shape.signed_distance(&pos[j]);
                 let b = shape.bin_of(&sample.point);
                 acc[b].sum += d;
@@ -253,9 +270,71 @@ pub fn measure_tank(case: &Case, particles: &ParticleSet<2>) -> Result<TankMeasu
             thickness_ratio: Some(1.0 + 2.0 * g * h / t),
         });
     }
-    let (probe_pressure, probe_exact, pressure_scale) = pressure_probes(case, particles, &geo, &c);
-    let (pressure_error, probes) = rms_error(&probe_pressure, &probe_exact, pressure_scale);
-    Ok(TankMeasure { bins, surfaces, pressure_error, probes, probe_pressure, probe_exact, pressure_scale })
+}
+
+/// The gaps around the bodies of any 2D case (a still tank, a towing tank) on one snapshot:
+/// the same gap ratio G and t_eff / t as [`measure_tank`] gives for bodies, for a particle
+/// set in flow. Buffer particles are not fluid here.
+///
+/// # Errors
+/// A case that is not 2D, a body shape that cannot be built, or a particle set that the cell
+/// list refuses.
+pub fn measure_bodies(case: &Case, particles: &ParticleSet<2>) -> Result<BodyGaps, CaseError> {
+    if case.dimension != 2 {
+        return Err(CaseError::invalid("dimension", case.dimension, "2 (the artefact measures are 2D)"));
+    }
+    let bodies = body_shapes(case)?;
+    let c = cells(particles, case.kernel.support() * case.h())?;
+    let mut out = BodyGaps { bins: Vec::new(), surfaces: Vec::new() };
+    body_gaps(&bodies, particles, &c, case.dp, case.h(), &mut out.bins, &mut out.surfaces);
+    Ok(out)
+}
+
+/// The gaps around the bodies of one snapshot, or their average over several.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BodyGaps {
+    /// Per-bin gaps, body by body.
+    pub bins: Vec<BinGap>,
+    /// One entry per body: G over all its samples, t and t_eff / t.
+    pub surfaces: Vec<SurfaceGap>,
+}
+
+/// Mean of `f` over the measures, skipping NaN; NaN when none is finite.
+fn mean_of<T>(measures: &[T], f: impl Fn(&T) -> Real) -> Real {
+    let v: Vec<Real> = measures.iter().map(f).filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        Real::NAN
+    } else {
+        v.iter().sum::<Real>() / v.len() as Real
+    }
+}
+
+/// Averages gaps bin by bin and surface by surface into `bins` and `surfaces` (the first
+/// measure's entries), from measures that list the same bins and surfaces.
+fn average_gaps<T>(
+    measures: &[T],
+    parts: impl Fn(&T) -> (&[BinGap], &[SurfaceGap]),
+    bins: &mut [BinGap],
+    surfaces: &mut [SurfaceGap],
+) {
+    for (b, bin) in bins.iter_mut().enumerate() {
+        bin.gap_ratio = mean_of(measures, |m| parts(m).0[b].gap_ratio);
+        bin.mean_distance = mean_of(measures, |m| parts(m).0[b].mean_distance);
+    }
+    for (s, surf) in surfaces.iter_mut().enumerate() {
+        surf.gap_ratio = mean_of(measures, |m| parts(m).1[s].gap_ratio);
+        surf.thickness_ratio =
+            surf.thickness.map(|_| mean_of(measures, |m| parts(m).1[s].thickness_ratio.unwrap_or(Real::NAN)));
+    }
+}
+
+impl BodyGaps {
+    /// The average of several snapshots of the same case (NaN entries skipped); None for none.
+    pub fn average(measures: &[BodyGaps]) -> Option<BodyGaps> {
+        let mut out = measures.first()?.clone();
+        average_gaps(measures, |m| (&m.bins, &m.surfaces), &mut out.bins, &mut out.surfaces);
+        Some(out)
+    }
 }
 
 fn gap(a: &Acc, dp: Real, h: Real) -> Real {
@@ -338,25 +417,8 @@ fn probe<K: Kernel<2>>(
 /// mean pressure, so that the acoustic ringing of a WCSPH tank (which averages out) does not
 /// count as a wall error.
 pub fn average(measures: &[TankMeasure]) -> Option<TankMeasure> {
-    let first = measures.first()?;
-    let mean = |f: &dyn Fn(&TankMeasure) -> Real| {
-        let v: Vec<Real> = measures.iter().map(f).filter(|x| x.is_finite()).collect();
-        if v.is_empty() {
-            Real::NAN
-        } else {
-            v.iter().sum::<Real>() / v.len() as Real
-        }
-    };
-    let mut out = first.clone();
-    for (b, bin) in out.bins.iter_mut().enumerate() {
-        bin.gap_ratio = mean(&|m| m.bins[b].gap_ratio);
-        bin.mean_distance = mean(&|m| m.bins[b].mean_distance);
-    }
-    for (s, surf) in out.surfaces.iter_mut().enumerate() {
-        surf.gap_ratio = mean(&|m| m.surfaces[s].gap_ratio);
-        surf.thickness_ratio =
-            surf.thickness.map(|_| mean(&|m| m.surfaces[s].thickness_ratio.unwrap_or(Real::NAN)));
-    }
+    let mut out = measures.first()?.clone();
+    average_gaps(measures, |m| (&m.bins, &m.surfaces), &mut out.bins, &mut out.surfaces);
     for (k, v) in out.probe_pressure.iter_mut().enumerate() {
         let vals: Vec<Real> =
             measures.iter().filter_map(|m| m.probe_pressure.get(k).copied().flatten()).collect();

@@ -15,6 +15,7 @@ pub mod output;
 pub mod overrides;
 pub mod run;
 pub mod shapes;
+pub mod sweep;
 pub mod towing;
 pub mod validation;
 

@@ -68,6 +68,82 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Run a wave-train case (a NACA foil under a free surface) at several submergences and
+    /// write sweep.csv, sweep.md, sweep_height.png and sweep_log.png: wave height and
+    /// ln(A / Gamma) against depth, and the fitted slope beside -g / U^2.
+    Sweep {
+        /// The case file, e.g. cases/duncan_hydrofoil_2d.ron.
+        case: PathBuf,
+        /// Submergence of the foil's pivot below the undisturbed level, m (repeatable; at
+        /// least two).
+        #[arg(long = "submergence", value_name = "H", required = true)]
+        submergences: Vec<f64>,
+        /// Output folder.
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
+        /// Override a case field, FIELD=VALUE in RON (repeatable), as for `run`.
+        #[arg(long = "set", value_name = "FIELD=VALUE")]
+        sets: Vec<String>,
+        /// Hide the progress bars.
+        #[arg(long)]
+        quiet: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Measure the gap ratio G and t_eff / t around the bodies of a finished 2D run from its
+    /// VTK snapshots (the artefact measure, in flow); writes body_gap.csv into the run folder.
+    Gaps {
+        /// The case file the run used.
+        case: PathBuf,
+        /// The run's output folder (holding particles.pvd).
+        run: PathBuf,
+        /// Average the snapshots at or after this time, s.
+        #[arg(long, default_value_t = 0.0)]
+        from: f64,
+        /// The overrides the run used, FIELD=VALUE (repeatable).
+        #[arg(long = "set", value_name = "FIELD=VALUE")]
+        sets: Vec<String>,
+    },
+}
+
+fn load_case(case: &std::path::Path, sets: &[String]) -> Result<sph_cases::case::Case, String> {
+    let sets =
+        sets.iter().map(|s| parse_assignment(s)).collect::<Result<Vec<_>, _>>().map_err(|e| e.to_string())?;
+    sph_cases::case::Case::from_file_with(case, &sets).map_err(|e| e.to_string())
+}
+
+fn sweep(
+    case_path: PathBuf,
+    submergences: Vec<f64>,
+    out: PathBuf,
+    sets: Vec<String>,
+    quiet: bool,
+    threads: Option<usize>,
+) -> Result<(), String> {
+    set_threads(threads)?;
+    let case = load_case(&case_path, &sets)?;
+    let dir = case_path.parent().unwrap_or(std::path::Path::new("."));
+    std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    sph_cases::sweep::run_sweep(&case, dir, &submergences, &out, !quiet).map_err(|e| e.to_string())?;
+    let md = std::fs::read_to_string(out.join("sweep.md")).map_err(|e| e.to_string())?;
+    println!("{md}");
+    println!("written to {}", out.display());
+    Ok(())
+}
+
+fn gaps(case_path: PathBuf, run: PathBuf, from: f64, sets: Vec<String>) -> Result<(), String> {
+    let case = load_case(&case_path, &sets)?;
+    let (g, n) = sph_cases::sweep::gaps_of_run(&case, &run, from).map_err(|e| e.to_string())?;
+    let about = format!("boundary {}, {n} snapshots at t >= {from} s", case.boundary.as_str());
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let comment = format!("gap ratio per bin around the bodies in flow, {about}, made by: {command}");
+    let md =
+        sph_cases::sweep::write_gaps(&g, &run.join("body_gap.csv"), &comment).map_err(|e| e.to_string())?;
+    println!("{about}\n");
+    println!("{md}");
+    println!("written to {}", run.join("body_gap.csv").display());
+    Ok(())
 }
 
 fn set_threads(threads: Option<usize>) -> Result<(), String> {
@@ -122,15 +198,20 @@ fn artefact(
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let done = |r: Result<(), String>| match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    };
     match cli.command {
+        Command::Sweep { case, submergences, out, sets, quiet, threads } => {
+            done(sweep(case, submergences, out, sets, quiet, threads))
+        }
+        Command::Gaps { case, run, from, sets } => done(gaps(case, run, from, sets)),
         Command::Artefact { tank, bodies, channel, out, refine, models, threads } => {
-            match artefact([tank, bodies, channel], out, refine, models, threads) {
-                Ok(()) => ExitCode::SUCCESS,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::FAILURE
-                }
-            }
+            done(artefact([tank, bodies, channel], out, refine, models, threads))
         }
         Command::Run { case, out, end_time, max_steps, no_vtk, quiet, threads, sets } => {
             let sets = match sets.iter().map(|s| parse_assignment(s)).collect::<Result<Vec<_>, _>>() {

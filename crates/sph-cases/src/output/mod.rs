@@ -2,7 +2,8 @@
 //! plots.
 //!
 //! - [`vtk`]: [`write_vtu`] writes a particle set as a VTK XML UnstructuredGrid (`.vtu`,
-//!   binary appended data); [`PvdSeries`] keeps the ParaView collection (`.pvd`) of a run.
+//!   binary appended data); [`PvdSeries`] keeps the ParaView collection (`.pvd`) of a run;
+//!   [`read_vtu`] and [`read_pvd`] read them back for post-processing.
 //! - [`csv`]: [`CsvWriter`] writes numeric time series; [`read_reference_csv`] reads the
 //!   reference data (experiments, analytical solutions) the results are compared with.
 //! - [`plot`]: [`line_plot`] and [`scatter_field_plot`] draw 1000 x 700 PNGs with an embedded
@@ -21,4 +22,4 @@ pub use self::plot::{
     bar_chart, line_plot, scatter_field_plot, BarPanel, PlotError, Series, SeriesStyle, PLOT_HEIGHT,
     PLOT_WIDTH,
 };
-pub use self::vtk::{write_vtu, PvdSeries};
+pub use self::vtk::{read_pvd, read_vtu, write_vtu, PvdSeries, VtuFile};

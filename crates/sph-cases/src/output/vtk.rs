@@ -301,6 +301,189 @@ impl PvdSeries {
     }
 }
 
+/// The arrays of a `.vtu` file written by [`write_vtu`], read back (raw appended binary,
+/// little-endian, `UInt64` headers; other VTK files are refused with an error).
+#[derive(Debug, Clone)]
+pub struct VtuFile {
+    /// The `TimeValue` of the file, s.
+    pub time: Real,
+    /// Number of points (particles).
+    pub points: usize,
+    /// (name, VTK type, components, payload bytes) of every appended array, in file order.
+    arrays: Vec<(String, String, usize, Vec<u8>)>,
+}
+
+fn invalid(path: &Path, what: impl std::fmt::Display) -> io::Error {
+    io::Error::new(io::ErrorKind::InvalidData, format!("{}: {what}", path.display()))
+}
+
+/// The value of `name="..."` in an XML tag.
+fn attribute<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
+    let key = format!(" {name}=\"");
+    let start = tag.find(&key)? + key.len();
+    let end = tag[start..].find('"')? + start;
+    Some(&tag[start..end])
+}
+
+impl VtuFile {
+    /// Reads and checks a `.vtu` file.
+    ///
+    /// # Errors
+    /// An I/O error, or `InvalidData` naming the file and what is wrong with it (not raw
+    /// appended data, a missing attribute, an array that runs past the end of the file).
+    pub fn read(path: &Path) -> io::Result<Self> {
+        let bytes = fs::read(path)?;
+        let marker = b"<AppendedData encoding=\"raw\">";
+        let pos = bytes
+            .windows(marker.len())
+            .position(|w| w == marker)
+            .ok_or_else(|| invalid(path, "no raw <AppendedData> block (not written by naval-sph)"))?;
+        let head =
+            std::str::from_utf8(&bytes[..pos]).map_err(|_| invalid(path, "the XML head is not UTF-8"))?;
+        if !head.contains("header_type=\"UInt64\"") || !head.contains("byte_order=\"LittleEndian\"") {
+            return Err(invalid(path, "only little-endian files with UInt64 headers are read"));
+        }
+        let underscore = bytes[pos..]
+            .iter()
+            .position(|&b| b == b'_')
+            .ok_or_else(|| invalid(path, "no `_` before the appended data"))?;
+        let data = &bytes[pos + underscore + 1..];
+        let piece = head.find("<Piece").ok_or_else(|| invalid(path, "no <Piece>"))?;
+        let points: usize = attribute(&head[piece..], "NumberOfPoints")
+            .and_then(|v| v.parse().ok())
+            .ok_or_else(|| invalid(path, "no NumberOfPoints"))?;
+        let mut time = Real::NAN;
+        let mut arrays = Vec::new();
+        for tag in head.split("<DataArray").skip(1) {
+            let (tag, rest) =
+                tag.split_at(tag.find('>').ok_or_else(|| invalid(path, "unclosed <DataArray"))?);
+            let name = attribute(tag, "Name").ok_or_else(|| invalid(path, "a <DataArray> without Name"))?;
+            if attribute(tag, "format") != Some("appended") {
+                if name == "TimeValue" {
+                    let text = &rest[1..rest.find('<').unwrap_or(rest.len())];
+                    time = text.trim().parse().map_err(|_| invalid(path, format!("TimeValue `{text}`")))?;
+                }
+                continue;
+            }
+            let ty =
+                attribute(tag, "type").ok_or_else(|| invalid(path, format!("array {name} has no type")))?;
+            let comps: usize = match attribute(tag, "NumberOfComponents") {
+                None => 1,
+                Some(c) => c.parse().map_err(|_| invalid(path, format!("array {name}: components `{c}`")))?,
+            };
+            let off: usize = attribute(tag, "offset")
+                .and_then(|o| o.parse().ok())
+                .ok_or_else(|| invalid(path, format!("array {name} has no offset")))?;
+            let header =
+                data.get(off..off + 8).ok_or_else(|| invalid(path, format!("array {name} is cut off")))?;
+            let len = u64::from_le_bytes(header.try_into().expect("8 bytes")) as usize;
+            let payload = data
+                .get(off + 8..off + 8 + len)
+                .ok_or_else(|| invalid(path, format!("array {name} is cut off")))?;
+            arrays.push((name.to_string(), ty.to_string(), comps, payload.to_vec()));
+        }
+        Ok(Self { time, points, arrays })
+    }
+
+    fn array(&self, name: &str, types: &[&str], size: usize, path: &Path) -> io::Result<(&[u8], usize)> {
+        let (_, ty, comps, bytes) = self
+            .arrays
+            .iter()
+            .find(|a| a.0 == name)
+            .ok_or_else(|| invalid(path, format!("no array `{name}`")))?;
+        if !types.contains(&ty.as_str()) || bytes.len() != self.points * comps * size {
+            return Err(invalid(path, format!("array `{name}` is {ty} x {comps}, {} bytes", bytes.len())));
+        }
+        Ok((bytes, *comps))
+    }
+
+    /// A `Float64` array, all components in order.
+    ///
+    /// # Errors
+    /// `InvalidData` if the array is missing or not `Float64` of the right length.
+    pub fn f64s(&self, name: &str, path: &Path) -> io::Result<Vec<f64>> {
+        let (b, _) = self.array(name, &["Float64"], 8, path)?;
+        Ok(b.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes"))).collect())
+    }
+
+    /// A `UInt8` array.
+    ///
+    /// # Errors
+    /// `InvalidData` if the array is missing or not `UInt8` of the right length.
+    pub fn u8s(&self, name: &str, path: &Path) -> io::Result<Vec<u8>> {
+        Ok(self.array(name, &["UInt8"], 1, path)?.0.to_vec())
+    }
+}
+
+/// Reads a `.vtu` snapshot written by [`write_vtu`] into a particle set of dimension D:
+/// positions, velocities, densities, pressures, masses, smoothing lengths and kinds. Returns
+/// the snapshot's time (s) and the set. Extra fields are not read, and the particles get fresh
+/// ids (0, 1, ...) in file order: this is for post-processing, not for an exact restart.
+///
+/// # Errors
+/// As [`VtuFile::read`], and `InvalidData` if an array is missing, the third coordinate of a
+/// 2D file is not zero, or a kind code is unknown.
+pub fn read_vtu<const D: usize>(path: &Path) -> io::Result<(Real, ParticleSet<D>)> {
+    let f = VtuFile::read(path)?;
+    let vector = |name: &str| -> io::Result<Vec<Vector<D>>> {
+        let v = f.f64s(name, path)?;
+        if v.len() != 3 * f.points {
+            return Err(invalid(path, format!("array `{name}` does not have 3 components")));
+        }
+        v.chunks_exact(3)
+            .map(|c| {
+                if c[D..].iter().any(|&z| z != 0.0) {
+                    return Err(invalid(path, format!("array `{name}` has components beyond dimension {D}")));
+                }
+                Ok(Vector::<D>::from_fn(|k, _| c[k]))
+            })
+            .collect()
+    };
+    let (x, v) = (vector("Points")?, vector("velocity")?);
+    let (rho, p) = (f.f64s("density", path)?, f.f64s("pressure", path)?);
+    let (m, h) = (f.f64s("mass", path)?, f.f64s("smoothing_length", path)?);
+    let kinds = f.u8s("kind", path)?;
+    let mut set = ParticleSet::<D>::new();
+    set.reserve(f.points);
+    for i in 0..f.points {
+        let kind = [ParticleKind::Fluid, ParticleKind::Boundary, ParticleKind::Buffer]
+            .into_iter()
+            .find(|k| k.code() == kinds[i])
+            .ok_or_else(|| invalid(path, format!("particle {i} has the unknown kind code {}", kinds[i])))?;
+        set.push(sph_core::NewParticle {
+            position: x[i],
+            velocity: v[i],
+            mass: m[i],
+            density: rho[i],
+            pressure: p[i],
+            smoothing_length: h[i],
+            kind,
+        });
+    }
+    Ok((f.time, set))
+}
+
+/// The (time in s, `.vtu` path) entries of a `.pvd` collection written by [`PvdSeries`], with
+/// the paths resolved against the collection's folder.
+///
+/// # Errors
+/// An I/O error, or `InvalidData` for a `<DataSet>` without a parsable `timestep` or `file`.
+pub fn read_pvd(path: &Path) -> io::Result<Vec<(Real, PathBuf)>> {
+    let text = fs::read_to_string(path)?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    text.split("<DataSet")
+        .skip(1)
+        .map(|tag| {
+            let t = attribute(tag, "timestep").and_then(|t| t.parse().ok());
+            let file = attribute(tag, "file");
+            match (t, file) {
+                (Some(t), Some(file)) => Ok((t, dir.join(file))),
+                _ => Err(invalid(path, "a <DataSet> without timestep or file")),
+            }
+        })
+        .collect()
+}
+
 /// Writes a file through a `BufWriter` to `path` + `.tmp`, then renames it to `path`.
 /// Removes the temporary file (best effort) on failure.
 pub(crate) fn write_atomically(
@@ -397,12 +580,7 @@ mod tests {
         arrays: Vec<(String, String, usize, Vec<u8>)>,
     }
 
-    fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
-        let key = format!(" {name}=\"");
-        let start = tag.find(&key)? + key.len();
-        let end = tag[start..].find('"')? + start;
-        Some(&tag[start..end])
-    }
+    use super::attribute as attr;
 
     fn parse(path: &Path) -> Parsed {
         let bytes = fs::read(path).unwrap();
@@ -539,6 +717,62 @@ mod tests {
         let dir = temp_dir("3d");
         let s = set::<3>(9);
         check_round_trip(&s, &dir.join("b.vtu"), 2.5);
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn vtu_reads_back_what_was_written() {
+        let dir = temp_dir("read");
+        let s = set::<2>(20);
+        write_vtu(&dir.join("a.vtu"), &s, 0.375).unwrap();
+        let (t, r) = read_vtu::<2>(&dir.join("a.vtu")).unwrap();
+        assert_eq!(t, 0.375);
+        assert_eq!(r.len(), s.len());
+        assert_eq!(r.positions(), s.positions());
+        assert_eq!(r.velocities(), s.velocities());
+        assert_eq!(r.densities(), s.densities());
+        assert_eq!(r.pressures(), s.pressures());
+        assert_eq!(r.masses(), s.masses());
+        assert_eq!(r.smoothing_lengths(), s.smoothing_lengths());
+        assert_eq!(r.kinds(), s.kinds());
+        let s3 = set::<3>(7);
+        write_vtu(&dir.join("b.vtu"), &s3, 2.0).unwrap();
+        assert_eq!(read_vtu::<3>(&dir.join("b.vtu")).unwrap().1.positions(), s3.positions());
+        // A 3D file with z != 0 is not a 2D set.
+        assert!(read_vtu::<2>(&dir.join("b.vtu")).is_err());
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_cut_or_foreign_vtu_is_an_error_not_a_panic() {
+        let dir = temp_dir("cut");
+        let s = set::<2>(20);
+        let path = dir.join("a.vtu");
+        write_vtu(&path, &s, 0.0).unwrap();
+        let bytes = fs::read(&path).unwrap();
+        for keep in [bytes.len() / 2, bytes.len() - 40, 100] {
+            fs::write(&path, &bytes[..keep]).unwrap();
+            let e = read_vtu::<2>(&path).unwrap_err();
+            assert_eq!(e.kind(), io::ErrorKind::InvalidData, "{e}");
+            assert!(e.to_string().contains("a.vtu"), "{e}");
+        }
+        fs::write(&path, "<VTKFile type=\"UnstructuredGrid\"><Piece NumberOfPoints=\"1\"/></VTKFile>")
+            .unwrap();
+        assert!(read_vtu::<2>(&path).unwrap_err().to_string().contains("AppendedData"));
+        assert!(read_vtu::<2>(&dir.join("missing.vtu")).is_err());
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn pvd_reads_back_its_entries() {
+        let dir = temp_dir("pvd-read");
+        let mut pvd = PvdSeries::new(&dir, "run").unwrap();
+        pvd.add(0.0, "vtk/a.vtu").unwrap();
+        pvd.add(0.25, "vtk/b.vtu").unwrap();
+        let entries = read_pvd(pvd.path()).unwrap();
+        assert_eq!(entries, vec![(0.0, dir.join("vtk/a.vtu")), (0.25, dir.join("vtk/b.vtu"))]);
+        fs::write(pvd.path(), "<DataSet file=\"x.vtu\"/>").unwrap();
+        assert!(read_pvd(pvd.path()).is_err());
         fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -1,0 +1,346 @@
+//! Post-processing of hydrofoil runs: the submergence sweep of a wave-train case (Duncan's
+//! experiment was such a sweep) and the boundary-layer gap around the bodies of a finished
+//! run, read back from its VTK snapshots.
+//!
+//! Linear theory for a vortex of circulation Gamma at depth h below a stream U (deep water)
+//! gives waves of amplitude A = (2 Gamma / U) exp(-k0 h), k0 = g / U^2. So ln(A / Gamma)
+//! against h is a straight line of slope -k0 whatever the lift does with depth; the sweep
+//! fits that slope to the runs ([`fit_line`]).
+
+use crate::artefact::{self, BodyGaps};
+use crate::case::{BodyConfig, Case, Validation};
+use crate::hydrofoil::wave_number;
+use crate::output::{line_plot, read_pvd, read_vtu, CsvWriter, Series};
+use crate::run::{run_case, RunOptions, WaveReport};
+use crate::CaseError;
+use sph_core::Real;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// One run of the sweep.
+#[derive(Debug, Clone)]
+pub struct SweepRow {
+    /// Submergence of the body's pivot below the undisturbed level, m.
+    pub submergence: Real,
+    /// What the run measured.
+    pub waves: WaveReport,
+    /// Time steps and wall-clock seconds of the run.
+    pub steps: u64,
+    /// See `steps`.
+    pub wall_seconds: Real,
+}
+
+impl SweepRow {
+    /// Height of the first wave behind the body (crest to trough), m (NaN if none).
+    pub fn first_height(&self) -> Real {
+        self.waves.train.heights.first().copied().unwrap_or(Real::NAN)
+    }
+
+    /// ln(A / Gamma) with A half the first height (Gamma in m^2/s, A in m).
+    pub fn log_amplitude_per_circulation(&self) -> Real {
+        (0.5 * self.first_height() / self.waves.circulation).ln()
+    }
+}
+
+/// Least-squares line y = a + b x through the finite points: (a, b), NaN with fewer than two.
+pub fn fit_line(points: &[(Real, Real)]) -> (Real, Real) {
+    let p: Vec<_> = points.iter().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
+    let n = p.len() as Real;
+    if p.len() < 2 {
+        return (Real::NAN, Real::NAN);
+    }
+    let (mx, my) = (p.iter().map(|q| q.0).sum::<Real>() / n, p.iter().map(|q| q.1).sum::<Real>() / n);
+    let sxx: Real = p.iter().map(|q| (q.0 - mx).powi(2)).sum();
+    let sxy: Real = p.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
+    let b = sxy / sxx;
+    (my - b * mx, b)
+}
+
+/// The case with body 0 (a NACA section, whose pivot is the submergence reference) moved so
+/// that its pivot is `submergence` below the wave-train level.
+///
+/// # Errors
+/// A case without a WaveTrain validation or whose first body is not a NACA section, or a
+/// submergence that fails the case's checks (the foil outside the water, in the bed).
+pub fn at_submergence(case: &Case, submergence: Real) -> Result<Case, CaseError> {
+    let Some(Validation::WaveTrain { level, .. }) = case.validation else {
+        return Err(CaseError::invalid(
+            "validation",
+            "not WaveTrain",
+            "a WaveTrain case for a submergence sweep",
+        ));
+    };
+    let mut c = case.clone();
+    match c.geometry.bodies.first_mut() {
+        Some(BodyConfig::Naca { pivot, .. }) if pivot.len() == 2 => pivot[1] = level - submergence,
+        _ => {
+            return Err(CaseError::invalid(
+                "geometry.bodies[0]",
+                "not a 2D Naca section",
+                "a NACA section whose pivot sets the submergence",
+            ))
+        }
+    }
+    if !(submergence.is_finite() && submergence > 0.0) {
+        return Err(CaseError::invalid("--submergence", submergence, "a depth > 0 below the level, m"));
+    }
+    c.validate()?;
+    Ok(c)
+}
+
+/// Runs `case` at each submergence (output in `out_dir/h_<submergence>`, no VTK) and writes
+/// sweep.csv, sweep.md, sweep_height.png and sweep_log.png to `out_dir`. Returns the rows
+/// and the fitted slope of ln(A / Gamma) against h, 1/m.
+///
+/// # Errors
+/// As [`at_submergence`], a run that fails (its error is returned, naming the submergence),
+/// or an output that cannot be written.
+pub fn run_sweep(
+    case: &Case,
+    case_dir: &Path,
+    submergences: &[Real],
+    out_dir: &Path,
+    progress: bool,
+) -> Result<(Vec<SweepRow>, Real), CaseError> {
+    if submergences.len() < 2 {
+        return Err(CaseError::invalid("--submergence", submergences.len(), "at least two submergences"));
+    }
+    let cases = submergences.iter().map(|&h| at_submergence(case, h)).collect::<Result<Vec<_>, _>>()?;
+    let mut rows = Vec::new();
+    for (c, &h) in cases.iter().zip(submergences) {
+        let opts = RunOptions {
+            out_dir: out_dir.join(format!("h_{h:.3}")),
+            progress,
+            max_steps: None,
+            end_time: None,
+            write_vtk: false,
+        };
+        if progress {
+            eprintln!("sweep: submergence {h} m -> {}", opts.out_dir.display());
+        }
+        let r = run_case(c, case_dir, &opts)
+            .map_err(|e| CaseError::invalid(format!("run at submergence {h} m"), e, "a run that finishes"))?;
+        let waves = r.waves.ok_or_else(|| CaseError::invalid("validation", "none", "WaveTrain"))?;
+        rows.push(SweepRow { submergence: h, waves, steps: r.steps, wall_seconds: r.wall_seconds });
+    }
+    let points: Vec<_> = rows.iter().map(|r| (r.submergence, r.log_amplitude_per_circulation())).collect();
+    let (_, slope) = fit_line(&points);
+    write_sweep(case, &rows, slope, out_dir)?;
+    Ok((rows, slope))
+}
+
+fn write_sweep(case: &Case, rows: &[SweepRow], slope: Real, out_dir: &Path) -> Result<(), CaseError> {
+    let speed = case.force_coefficients.as_ref().map_or(Real::NAN, |f| f.speed);
+    let k0 = wave_number(speed, case.gravity_magnitude());
+    let csv_path = out_dir.join("sweep.csv");
+    let header = [
+        "submergence",
+        "first_height",
+        "wavelength",
+        "lift_coefficient",
+        "circulation",
+        "log_amplitude_per_circulation",
+        "amplitude_point_vortex",
+        "amplitude_thin_airfoil",
+    ];
+    let mut csv = CsvWriter::create(&csv_path, &header).map_err(|e| CaseError::output(&csv_path, e))?;
+    for r in rows {
+        let w = &r.waves;
+        csv.row(&[
+            r.submergence,
+            r.first_height(),
+            w.train.wavelength,
+            w.lift_coefficient,
+            w.circulation,
+            r.log_amplitude_per_circulation(),
+            w.amplitude_point_vortex,
+            w.amplitude_thin_airfoil,
+        ])
+        .map_err(|e| CaseError::output(&csv_path, e))?;
+    }
+    csv.flush().map_err(|e| CaseError::output(&csv_path, e))?;
+
+    let mut md = String::new();
+    let _ = writeln!(md, "| h (m) | first wave height (m) | wavelength (m) | C_l | Gamma (m^2/s) | ln(A/Gamma) | 2 A point vortex (m) | 2 A thin-airfoil (m) | steps | wall-clock s |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    for r in rows {
+        let w = &r.waves;
+        let _ = writeln!(
+            md,
+            "| {:.3} | {:.4} | {:.4} | {:.3} | {:.4} | {:.3} | {:.4} | {:.4} | {} | {:.0} |",
+            r.submergence,
+            r.first_height(),
+            w.train.wavelength,
+            w.lift_coefficient,
+            w.circulation,
+            r.log_amplitude_per_circulation(),
+            2.0 * w.amplitude_point_vortex,
+            2.0 * w.amplitude_thin_airfoil,
+            r.steps,
+            r.wall_seconds
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nFitted slope of ln(A/Gamma) against h: {slope:.2} 1/m; linear theory -k0 = -g/U^2 = {:.2} 1/m ({:+.1}%).",
+        -k0,
+        100.0 * (slope / -k0 - 1.0)
+    );
+    let md_path = out_dir.join("sweep.md");
+    std::fs::write(&md_path, md).map_err(|e| CaseError::output(&md_path, e))?;
+
+    let series =
+        |f: &dyn Fn(&SweepRow) -> Real| rows.iter().map(|r| (r.submergence, f(r))).collect::<Vec<_>>();
+    let png = out_dir.join("sweep_height.png");
+    line_plot(
+        &png,
+        "First wave height behind the foil against submergence",
+        "submergence h [m]",
+        "wave height [m]",
+        &[
+            Series::markers("SPH, first crest to trough", series(&|r| r.first_height())),
+            Series::line(
+                "linear, point vortex of the measured lift",
+                series(&|r| 2.0 * r.waves.amplitude_point_vortex),
+            ),
+            Series::line("linear, thin-airfoil load", series(&|r| 2.0 * r.waves.amplitude_thin_airfoil)),
+        ],
+    )
+    .map_err(|e| CaseError::output(&png, e))?;
+    let png = out_dir.join("sweep_log.png");
+    let (a, b) = fit_line(&series(&|r| r.log_amplitude_per_circulation()));
+    let theory_a = a + (b + k0) * rows.iter().map(|r| r.submergence).sum::<Real>() / rows.len() as Real;
+    line_plot(
+        &png,
+        "ln(A / Gamma) against submergence",
+        "submergence h [m]",
+        "ln(A / Gamma) [ln(s/m)]",
+        &[
+            Series::markers("SPH", series(&|r| r.log_amplitude_per_circulation())),
+            Series::line(&format!("fit, slope {b:.2} 1/m"), series(&|r| a + b * r.submergence)),
+            Series::line(&format!("slope -k0 = {:.2} 1/m", -k0), series(&|r| theory_a - k0 * r.submergence)),
+        ],
+    )
+    .map_err(|e| CaseError::output(&png, e))?;
+    Ok(())
+}
+
+/// The gaps around the bodies of a finished 2D run, averaged over its VTK snapshots at
+/// times >= `from` (s): reads `run_dir/particles.pvd`. Returns the average and the number
+/// of snapshots.
+///
+/// # Errors
+/// A missing or unreadable collection or snapshot, no snapshot at or after `from`, or a case
+/// that [`artefact::measure_bodies`] refuses.
+pub fn gaps_of_run(case: &Case, run_dir: &Path, from: Real) -> Result<(BodyGaps, usize), CaseError> {
+    let pvd = run_dir.join("particles.pvd");
+    let entries = read_pvd(&pvd).map_err(|e| CaseError::output(&pvd, e))?;
+    let mut measures = Vec::new();
+    for (_, path) in entries.iter().filter(|(t, _)| *t >= from) {
+        let (_, particles) = read_vtu::<2>(path).map_err(|e| CaseError::output(path, e))?;
+        measures.push(artefact::measure_bodies(case, &particles)?);
+    }
+    let n = measures.len();
+    let last = entries.last().map_or(Real::NAN, |e| e.0);
+    let gaps = BodyGaps::average(&measures).ok_or_else(|| {
+        CaseError::invalid("--from", from, format!("a time at or before the last snapshot, {last} s"))
+    })?;
+    Ok((gaps, n))
+}
+
+/// Writes body_gap.csv (a `# comment` line, then `surface, bin, mean_distance_m, gap_ratio,
+/// samples`, with the commas of surface names written as `;`, as artefact_bins.csv does) and
+/// returns the same as a markdown table, with a line per body for G over the whole surface
+/// and t_eff / t.
+///
+/// # Errors
+/// The file cannot be written.
+pub fn write_gaps(gaps: &BodyGaps, path: &Path, comment: &str) -> Result<String, CaseError> {
+    let mut text = format!("# {comment}\nsurface,bin,mean_distance_m,gap_ratio,samples\n");
+    let mut md = String::from("| surface | bin | mean distance (m) | G |\n|---|---|---|---|\n");
+    for b in &gaps.bins {
+        let _ = writeln!(
+            text,
+            "{},{},{:.6e},{:.6},{}",
+            b.surface.replace(',', ";"),
+            b.bin,
+            b.mean_distance,
+            b.gap_ratio,
+            b.samples
+        );
+        let _ = writeln!(md, "| {} | {} | {:.5} | {:.3} |", b.surface, b.bin, b.mean_distance, b.gap_ratio);
+    }
+    for s in &gaps.surfaces {
+        let _ = writeln!(
+            md,
+            "| {} | whole surface | - | {:.3} (t_eff/t = {:.3}) |",
+            s.surface,
+            s.gap_ratio,
+            s.thickness_ratio.unwrap_or(Real::NAN)
+        );
+    }
+    std::fs::write(path, text).map_err(|e| CaseError::output(path, e))?;
+    Ok(md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_line_fit_recovers_a_line_and_skips_nan() {
+        let pts: Vec<_> = (0..5).map(|k| (0.1 * k as Real, 2.0 - 15.3 * 0.1 * k as Real)).collect();
+        let mut with_nan = pts.clone();
+        with_nan.push((0.7, Real::NAN));
+        let (a, b) = fit_line(&with_nan);
+        assert!((a - 2.0).abs() < 1e-12 && (b + 15.3).abs() < 1e-12, "{a} {b}");
+        assert!(fit_line(&pts[..1]).1.is_nan());
+    }
+
+    #[test]
+    fn gaps_of_a_run_read_its_snapshots_and_refuse_a_late_start() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases");
+        let case = Case::from_file(&dir.join("artefact_bodies_2d.ron")).unwrap();
+        let (solver, _) = crate::build::solver::<2>(&case).unwrap();
+        let run = std::env::temp_dir().join(format!("naval-sph-gaps-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&run);
+        let mut pvd = crate::output::PvdSeries::new(&run, "particles").unwrap();
+        std::fs::create_dir_all(run.join("vtk")).unwrap();
+        for (k, t) in [0.0, 0.5].into_iter().enumerate() {
+            let name = format!("vtk/p{k}.vtu");
+            crate::output::write_vtu(&run.join(&name), solver.particles(), t).unwrap();
+            pvd.add(t, &name).unwrap();
+        }
+        let direct = artefact::measure_bodies(&case, solver.particles()).unwrap();
+        let (gaps, n) = gaps_of_run(&case, &run, 0.25).unwrap();
+        assert_eq!(n, 1);
+        assert_eq!(gaps, direct);
+        // Cylinder and foil, each with its bins; the initial lattice leaves a small gap.
+        assert_eq!(gaps.surfaces.len(), 2);
+        assert!(gaps.surfaces.iter().all(|s| s.gap_ratio.abs() < 0.3), "{:?}", gaps.surfaces);
+        let md = write_gaps(&gaps, &run.join("body_gap.csv"), "test").unwrap();
+        assert!(md.contains("t_eff/t"));
+        let csv = std::fs::read_to_string(run.join("body_gap.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 2 + gaps.bins.len());
+        assert!(csv.lines().skip(1).all(|l| l.split(',').count() == 5), "{csv}");
+        let e = gaps_of_run(&case, &run, 1.0).unwrap_err().to_string();
+        assert!(e.contains("--from") && e.contains("0.5"), "{e}");
+        std::fs::remove_dir_all(&run).unwrap();
+    }
+
+    #[test]
+    fn submergence_moves_the_foil_and_checks_the_case() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases");
+        let case = Case::from_file(&dir.join("duncan_hydrofoil_2d.ron")).unwrap();
+        let c = at_submergence(&case, 0.31).unwrap();
+        let BodyConfig::Naca { pivot, .. } = &c.geometry.bodies[0] else { panic!() };
+        assert!((pivot[1] - (0.436 - 0.31)).abs() < 1e-12);
+        // Below the bed or above the surface is refused, naming the field.
+        for bad in [0.5, -0.1] {
+            let e = at_submergence(&case, bad).unwrap_err().to_string();
+            assert!(e.contains("pivot") || e.contains("submergence"), "{e}");
+        }
+        let still = Case::from_file(&dir.join("still_water_2d.ron")).unwrap();
+        assert!(at_submergence(&still, 0.1).unwrap_err().to_string().contains("WaveTrain"));
+    }
+}
