@@ -88,3 +88,23 @@ fn a_coarse_hydrofoil_makes_waves_of_the_linear_wavelength_and_lifts() {
         );
     }
 }
+
+/// The c/dp = 40 record committed in docs/duncan (free_surface.csv, the mean elevation over
+/// 6.5-9.5 s) still gives the wave train docs/duncan.md reports (wavelength +3.6% from
+/// linear theory, first height 10.5 mm), through the same analysis the run uses. This guards the record and the analysis, not the solver (the run takes
+/// about 1.7 h on two cores).
+#[test]
+fn the_committed_fine_record_holds_the_reported_wave_train() {
+    let path = common::root().join("docs/duncan/free_surface.csv");
+    let (header, rows) = sph_cases::output::read_reference_csv(&path).expect("the committed record");
+    assert_eq!(header, ["x", "eta"]);
+    let eta: Vec<(f64, f64)> = rows.iter().map(|r| (r[0], r[1])).collect();
+    let (dp, u, g) = (0.436 / 86.0, 0.8, 9.81);
+    let lambda = 2.0 * std::f64::consts::PI * u * u / g;
+    let w = sph_cases::hydrofoil::analyse_waves(&eta, 1.15, 2.0 * dp, 0.25 * lambda);
+    eprintln!("record: wavelength {:.4} m, heights {:?}", w.wavelength, w.heights);
+    assert!(w.crests.len() >= 5 && w.troughs.len() >= 5, "{w:?}");
+    let error = w.wavelength / lambda - 1.0;
+    assert!((error - 0.0363).abs() < 1e-3, "wavelength error {error}");
+    assert!((w.heights[0] - 0.010548).abs() < 1e-4, "first height {}", w.heights[0]);
+}
