@@ -124,12 +124,14 @@ pub fn run_sweep(
         rows.push(SweepRow { submergence: h, waves, steps: r.steps, wall_seconds: r.wall_seconds });
     }
     let points: Vec<_> = rows.iter().map(|r| (r.submergence, r.log_amplitude_per_circulation())).collect();
-    let (_, slope) = fit_line(&points);
-    write_sweep(case, &rows, slope, out_dir)?;
-    Ok((rows, slope))
+    let fit = fit_line(&points);
+    write_sweep(case, &rows, fit, out_dir)?;
+    Ok((rows, fit.1))
 }
 
-fn write_sweep(case: &Case, rows: &[SweepRow], slope: Real, out_dir: &Path) -> Result<(), CaseError> {
+/// Writes the sweep's files; `fit` is the line (a, b) through (h, ln(A / Gamma)).
+fn write_sweep(case: &Case, rows: &[SweepRow], fit: (Real, Real), out_dir: &Path) -> Result<(), CaseError> {
+    let (a, slope) = fit;
     let speed = case.force_coefficients.as_ref().map_or(Real::NAN, |f| f.speed);
     let k0 = wave_number(speed, case.gravity_magnitude());
     let csv_path = out_dir.join("sweep.csv");
@@ -208,8 +210,7 @@ fn write_sweep(case: &Case, rows: &[SweepRow], slope: Real, out_dir: &Path) -> R
     )
     .map_err(|e| CaseError::output(&png, e))?;
     let png = out_dir.join("sweep_log.png");
-    let (a, b) = fit_line(&series(&|r| r.log_amplitude_per_circulation()));
-    let theory_a = a + (b + k0) * rows.iter().map(|r| r.submergence).sum::<Real>() / rows.len() as Real;
+    let theory_a = a + (slope + k0) * rows.iter().map(|r| r.submergence).sum::<Real>() / rows.len() as Real;
     line_plot(
         &png,
         "ln(A / Gamma) against submergence",
@@ -217,7 +218,7 @@ fn write_sweep(case: &Case, rows: &[SweepRow], slope: Real, out_dir: &Path) -> R
         "ln(A / Gamma) [ln(s/m)]",
         &[
             Series::markers("SPH", series(&|r| r.log_amplitude_per_circulation())),
-            Series::line(&format!("fit, slope {b:.2} 1/m"), series(&|r| a + b * r.submergence)),
+            Series::line(&format!("fit, slope {slope:.2} 1/m"), series(&|r| a + slope * r.submergence)),
             Series::line(&format!("slope -k0 = {:.2} 1/m", -k0), series(&|r| theory_a - k0 * r.submergence)),
         ],
     )
