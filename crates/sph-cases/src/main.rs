@@ -136,14 +136,21 @@ fn gaps(case_path: PathBuf, run: PathBuf, from: f64, sets: Vec<String>) -> Resul
     let case = load_case(&case_path, &sets)?;
     let (g, n) = sph_cases::sweep::gaps_of_run(&case, &run, from).map_err(|e| e.to_string())?;
     let about = format!("boundary {}, {n} snapshots at t >= {from} s", case.boundary.as_str());
-    let command = std::env::args().collect::<Vec<_>>().join(" ");
-    let comment = format!("gap ratio per bin around the bodies in flow, {about}, made by: {command}");
+    let comment =
+        format!("gap ratio per bin around the bodies in flow, {about}, made by: {}", command_line());
     let md =
         sph_cases::sweep::write_gaps(&g, &run.join("body_gap.csv"), &comment).map_err(|e| e.to_string())?;
     println!("{about}\n");
     println!("{md}");
     println!("written to {}", run.join("body_gap.csv").display());
     Ok(())
+}
+
+/// This command line, for the provenance lines of the files it writes, with the program
+/// path (e.g. `./target/release/sph-cases`) written as `sph-cases`.
+fn command_line() -> String {
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    command.replacen(&std::env::args().next().unwrap_or_default(), "sph-cases", 1)
 }
 
 fn set_threads(threads: Option<usize>) -> Result<(), String> {
@@ -187,9 +194,7 @@ fn artefact(
         channel: load(&paths[2])?,
     };
     let results = artefact::run_all(&cases, &models, true);
-    let command = std::env::args().collect::<Vec<_>>().join(" ");
-    let command = command.replacen(&std::env::args().next().unwrap_or_default(), "sph-cases", 1);
-    artefact::write_report(&results, &cases, &out, &command).map_err(|e| e.to_string())?;
+    artefact::write_report(&results, &cases, &out, &command_line()).map_err(|e| e.to_string())?;
     let md = std::fs::read_to_string(out.join("artefact.md")).map_err(|e| e.to_string())?;
     println!("{md}");
     println!("written to {}", out.display());
