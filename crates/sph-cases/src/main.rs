@@ -90,6 +90,30 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Do not rerun a submergence whose folder (OUT/h_<H>, three decimals) holds a
+        /// finished run: measure its snapshots over [steady_from, end_time] instead.
+        #[arg(long)]
+        reuse: bool,
+    },
+    /// Analyse the wave train of a finished wave-train run again over a time window, from its
+    /// VTK snapshots and forces.csv: writes free_surface.csv, free_surface.png and waves.csv.
+    Waves {
+        /// The case file the run used.
+        case: PathBuf,
+        /// The run's output folder (holding particles.pvd and forces.csv).
+        run: PathBuf,
+        /// Start of the window, s (default: the case's steady_from).
+        #[arg(long)]
+        from: Option<f64>,
+        /// End of the window, s (default: the case's end_time).
+        #[arg(long)]
+        to: Option<f64>,
+        /// Output folder (default: RUN/waves_<from>_<to>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// The overrides the run used, FIELD=VALUE (repeatable).
+        #[arg(long = "set", value_name = "FIELD=VALUE")]
+        sets: Vec<String>,
     },
     /// Measure the gap ratio G and t_eff / t around the bodies of a finished 2D run from its
     /// VTK snapshots (the artefact measure, in flow); writes body_gap.csv into the run folder.
@@ -120,14 +144,52 @@ fn sweep(
     sets: Vec<String>,
     quiet: bool,
     threads: Option<usize>,
+    reuse: bool,
 ) -> Result<(), String> {
     set_threads(threads)?;
     let case = load_case(&case_path, &sets)?;
     let dir = case_path.parent().unwrap_or(std::path::Path::new("."));
     std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-    sph_cases::sweep::run_sweep(&case, dir, &submergences, &out, !quiet).map_err(|e| e.to_string())?;
+    sph_cases::sweep::run_sweep(&case, dir, &submergences, &out, !quiet, reuse).map_err(|e| e.to_string())?;
     let md = std::fs::read_to_string(out.join("sweep.md")).map_err(|e| e.to_string())?;
     println!("{md}");
+    println!("written to {}", out.display());
+    Ok(())
+}
+
+fn waves(
+    case_path: PathBuf,
+    run: PathBuf,
+    from: Option<f64>,
+    to: Option<f64>,
+    out: Option<PathBuf>,
+    sets: Vec<String>,
+) -> Result<(), String> {
+    use sph_cases::case::Validation;
+    let case = load_case(&case_path, &sets)?;
+    let Some(Validation::WaveTrain { steady_from, .. }) = case.validation else {
+        return Err(format!(
+            "validation of {}: not WaveTrain (allowed: a WaveTrain case)",
+            case_path.display()
+        ));
+    };
+    let (from, to) = (from.unwrap_or(steady_from), to.unwrap_or(case.end_time));
+    let out = out.unwrap_or_else(|| run.join(format!("waves_{from}_{to}")));
+    let (w, n) = sph_cases::sweep::reanalyse_waves(&case, &run, from, to, &out).map_err(|e| e.to_string())?;
+    let heights: Vec<String> = w.train.heights.iter().take(3).map(|h| format!("{h:.5}")).collect();
+    println!("{n} snapshots in [{from}, {to}] s");
+    println!(
+        "waves: wavelength {:.4} m from {} zero crossings (linear {:.4} m, {:+.2}%); heights [{}] m",
+        w.train.wavelength,
+        w.train.zero_crossings.len(),
+        w.wavelength_linear,
+        100.0 * (w.train.wavelength / w.wavelength_linear - 1.0),
+        heights.join(", ")
+    );
+    println!(
+        "lift {:.3} N/m (C_l {:.4}), drag {:.3} N/m; circulation {:.5} m^2/s; linear amplitude {:.5} m (point vortex at {:.3} m), {:.5} m (thin-airfoil load)",
+        w.lift, w.lift_coefficient, w.drag, w.circulation, w.amplitude_point_vortex, w.depth, w.amplitude_thin_airfoil
+    );
     println!("written to {}", out.display());
     Ok(())
 }
@@ -211,9 +273,10 @@ fn main() -> ExitCode {
         }
     };
     match cli.command {
-        Command::Sweep { case, submergences, out, sets, quiet, threads } => {
-            done(sweep(case, submergences, out, sets, quiet, threads))
+        Command::Sweep { case, submergences, out, sets, quiet, threads, reuse } => {
+            done(sweep(case, submergences, out, sets, quiet, threads, reuse))
         }
+        Command::Waves { case, run, from, to, out, sets } => done(waves(case, run, from, to, out, sets)),
         Command::Gaps { case, run, from, sets } => done(gaps(case, run, from, sets)),
         Command::Artefact { tank, bodies, channel, out, refine, models, threads } => {
             done(artefact([tank, bodies, channel], out, refine, models, threads))

@@ -394,7 +394,13 @@ fn run_dim<const D: usize>(case: &Case, case_dir: &Path, opts: &RunOptions) -> R
             hydrostatic = Some(bins);
         }
         Some(Validation::WaveTrain { level, waves_from, .. }) => {
-            waves = Some(wave_report(case, &dir, &surface, steady_load, *level, *waves_from)?);
+            let load = if steady_load.1 > 0.0 {
+                Some([steady_load.0[0] / steady_load.1, steady_load.0[1] / steady_load.1])
+            } else {
+                None
+            };
+            let elevation = surface.mean();
+            waves = Some(wave_report(case, &dir, elevation, surface.snapshots(), load, *level, *waves_from)?);
             if let (Some(field), Some(followed)) = (&mean_field, &paths) {
                 flow_pictures(
                     case,
@@ -421,16 +427,19 @@ fn run_dim<const D: usize>(case: &Case, case_dir: &Path, opts: &RunOptions) -> R
     })
 }
 
-/// free_surface.csv, free_surface.png and waves.csv of a WaveTrain case, and the report.
-fn wave_report(
+/// free_surface.csv, free_surface.png and waves.csv of a WaveTrain case, and the report, from
+/// the mean `elevation` (x, eta) of `snapshots` snapshots and the mean load on body 0 over the
+/// same time (horizontal, vertical; N/m, buoyancy included; `None` when the wall model gives
+/// no loads). The run and [`crate::sweep::reanalyse_waves`] both end here.
+pub(crate) fn wave_report(
     case: &Case,
     dir: &Path,
-    surface: &hydrofoil::ElevationMean,
-    load: ([Real; 2], Real),
+    elevation: Vec<(Real, Real)>,
+    snapshots: usize,
+    load: Option<[Real; 2]>,
     level: Real,
     waves_from: Real,
 ) -> Result<WaveReport, CaseError> {
-    let elevation = surface.mean();
     let path = dir.join("free_surface.csv");
     let mut csv = CsvWriter::create(&path, &["x", "eta"]).map_err(|e| CaseError::output(&path, e))?;
     for (x, eta) in &elevation {
@@ -447,11 +456,7 @@ fn wave_report(
     let shape = crate::geometry::body_shapes(case)?.remove(0);
     let outline: Vec<_> = shape.surface_samples(0.1 * case.dp).iter().map(|s| s.point).collect();
     let buoyancy = case.rho0 * g * hydrofoil::polygon_area(&outline);
-    let (drag, lift) = if load.1 > 0.0 {
-        (load.0[0] / load.1, load.0[1] / load.1 - buoyancy)
-    } else {
-        (Real::NAN, Real::NAN)
-    };
+    let (drag, lift) = load.map_or((Real::NAN, Real::NAN), |[fx, fy]| (fx, fy - buoyancy));
     let chord = build::body_lengths(case)[0];
     let reference = build::body_references::<2>(case)[0];
     let depth = level - reference[1];
@@ -486,17 +491,22 @@ fn wave_report(
         &path,
         &format!(
             "Mean free surface over {} snapshots: wavelength {:.3} m (linear {:.3} m)",
-            surface.snapshots(),
-            report.train.wavelength,
-            report.wavelength_linear
+            snapshots, report.train.wavelength, report.wavelength_linear
         ),
         "x [m]",
         "eta [m]",
         &[
             Series::line("naval-sph", report.elevation.clone()),
+            // Crests and troughs are heights above the fitted mean level; drawn on the curve.
             Series::markers(
                 "crests and troughs",
-                report.train.crests.iter().chain(&report.train.troughs).copied().collect(),
+                report
+                    .train
+                    .crests
+                    .iter()
+                    .chain(&report.train.troughs)
+                    .map(|&(x, e)| (x, e + report.train.mean_level.0 + report.train.mean_level.1 * x))
+                    .collect(),
             ),
         ],
     )

@@ -9,9 +9,9 @@
 
 use crate::artefact::{self, BodyGaps};
 use crate::case::{BodyConfig, Case, Validation};
-use crate::hydrofoil::wave_number;
-use crate::output::{line_plot, read_pvd, read_vtu, CsvWriter, Series};
-use crate::run::{run_case, RunOptions, WaveReport};
+use crate::hydrofoil::{self, wave_number};
+use crate::output::{line_plot, read_pvd, read_reference_csv, read_vtu, CsvWriter, Series};
+use crate::run::{run_case, wave_report, RunOptions, WaveReport};
 use crate::CaseError;
 use sph_core::Real;
 use std::fmt::Write as _;
@@ -88,19 +88,28 @@ pub fn at_submergence(case: &Case, submergence: Real) -> Result<Case, CaseError>
     Ok(c)
 }
 
-/// Runs `case` at each submergence (output in `out_dir/h_<submergence>`, no VTK) and writes
-/// sweep.csv, sweep.md, sweep_height.png and sweep_log.png to `out_dir`. Returns the rows
-/// and the fitted slope of ln(A / Gamma) against h, 1/m.
+/// Runs `case` at each submergence (output, VTK snapshots included, in
+/// `out_dir/h_<submergence>` with three decimals) and writes sweep.csv, sweep.md,
+/// sweep_height.png and sweep_log.png to `out_dir`. Returns the rows and the fitted slope of
+/// ln(A / Gamma) against h, 1/m.
+///
+/// With `reuse`, a submergence whose folder already holds a finished run (its last snapshot at
+/// or after the case's end_time) is not run again: its waves are measured from its snapshots
+/// over [steady_from, end_time] by [`reanalyse_waves`] (written to its `reanalysed` folder).
+/// So a sweep too long for one sitting can be run a depth at a time, or assembled from runs
+/// made by `sph-cases run` with the same case, and every depth is measured over the same
+/// window.
 ///
 /// # Errors
-/// As [`at_submergence`], a run that fails (its error is returned, naming the submergence),
-/// or an output that cannot be written.
+/// As [`at_submergence`], a run that fails (its error is returned, naming the submergence), a
+/// reused folder whose run stopped before end_time, or an output that cannot be written.
 pub fn run_sweep(
     case: &Case,
     case_dir: &Path,
     submergences: &[Real],
     out_dir: &Path,
     progress: bool,
+    reuse: bool,
 ) -> Result<(Vec<SweepRow>, Real), CaseError> {
     if submergences.len() < 2 {
         return Err(CaseError::invalid("--submergence", submergences.len(), "at least two submergences"));
@@ -108,13 +117,16 @@ pub fn run_sweep(
     let cases = submergences.iter().map(|&h| at_submergence(case, h)).collect::<Result<Vec<_>, _>>()?;
     let mut rows = Vec::new();
     for (c, &h) in cases.iter().zip(submergences) {
-        let opts = RunOptions {
-            out_dir: out_dir.join(format!("h_{h:.3}")),
-            progress,
-            max_steps: None,
-            end_time: None,
-            write_vtk: false,
-        };
+        let run_dir = out_dir.join(format!("h_{h:.3}"));
+        if reuse && run_dir.join("particles.pvd").exists() {
+            if progress {
+                eprintln!("sweep: submergence {h} m: measuring the run in {}", run_dir.display());
+            }
+            rows.push(reused_row(c, h, &run_dir)?);
+            continue;
+        }
+        let opts =
+            RunOptions { out_dir: run_dir, progress, max_steps: None, end_time: None, write_vtk: true };
         if progress {
             eprintln!("sweep: submergence {h} m -> {}", opts.out_dir.display());
         }
@@ -127,6 +139,41 @@ pub fn run_sweep(
     let fit = fit_line(&points);
     write_sweep(case, &rows, fit, out_dir)?;
     Ok((rows, fit.1))
+}
+
+/// The row of a finished run in `run_dir`, measured over [steady_from, end_time] of `case`
+/// from its snapshots; steps from the last row of its diagnostics.csv, wall-clock time unknown
+/// (NaN).
+fn reused_row(case: &Case, h: Real, run_dir: &Path) -> Result<SweepRow, CaseError> {
+    let Some(Validation::WaveTrain { steady_from, .. }) = case.validation else {
+        return Err(CaseError::invalid(
+            "validation",
+            "not WaveTrain",
+            "a WaveTrain case for a submergence sweep",
+        ));
+    };
+    let pvd = run_dir.join("particles.pvd");
+    let last = read_pvd(&pvd).map_err(|e| CaseError::output(&pvd, e))?.last().map_or(Real::NAN, |e| e.0);
+    let finished = last >= case.end_time * (1.0 - 1e-9);
+    if !finished {
+        return Err(CaseError::invalid(
+            format!("{} (submergence {h} m)", run_dir.display()),
+            format!("a run whose last snapshot is at {last} s"),
+            format!("a run that reached end_time = {} s: rerun it, or leave out --reuse", case.end_time),
+        ));
+    }
+    let (waves, _) = reanalyse_waves(case, run_dir, steady_from, case.end_time, &run_dir.join("reanalysed"))?;
+    let diagnostics = run_dir.join("diagnostics.csv");
+    let (header, rows) = read_reference_csv(&diagnostics).map_err(|e| CaseError::output(&diagnostics, e))?;
+    let steps =
+        header.iter().position(|n| n == "step").and_then(|c| rows.last().map(|r| r[c])).ok_or_else(|| {
+            CaseError::invalid(
+                diagnostics.display().to_string(),
+                "no step column or rows",
+                "a run's diagnostics",
+            )
+        })?;
+    Ok(SweepRow { submergence: h, waves, steps: steps as u64, wall_seconds: Real::NAN })
 }
 
 /// Writes the sweep's files; `fit` is the line (a, b) through (h, ln(A / Gamma)).
@@ -169,7 +216,7 @@ fn write_sweep(case: &Case, rows: &[SweepRow], fit: (Real, Real), out_dir: &Path
         let w = &r.waves;
         let _ = writeln!(
             md,
-            "| {:.3} | {:.4} | {:.4} | {:.3} | {:.4} | {:.3} | {:.4} | {:.4} | {} | {:.0} |",
+            "| {:.3} | {:.4} | {:.4} | {:.3} | {:.4} | {:.3} | {:.4} | {:.4} | {} | {} |",
             r.submergence,
             r.first_height(),
             w.train.wavelength,
@@ -179,7 +226,7 @@ fn write_sweep(case: &Case, rows: &[SweepRow], fit: (Real, Real), out_dir: &Path
             2.0 * w.amplitude_point_vortex,
             2.0 * w.amplitude_thin_airfoil,
             r.steps,
-            r.wall_seconds
+            if r.wall_seconds.is_finite() { format!("{:.0}", r.wall_seconds) } else { "-".to_string() }
         );
     }
     let _ = writeln!(
@@ -224,6 +271,81 @@ fn write_sweep(case: &Case, rows: &[SweepRow], fit: (Real, Real), out_dir: &Path
     )
     .map_err(|e| CaseError::output(&png, e))?;
     Ok(())
+}
+
+/// The wave train of a finished 2D WaveTrain run, analysed again over the time window
+/// [`from`, `to`] (s): the mean free surface of its VTK snapshots in the window
+/// (`run_dir/particles.pvd`), the mean load on body 0 of the rows of `run_dir/forces.csv`
+/// that end in (`from`, `to`], and the same analysis as the run's own
+/// (free_surface.csv, free_surface.png and waves.csv, written to `out_dir`). The run averages
+/// the surface at every diagnostics interval, this at every snapshot, so the two agree to
+/// within the unsteadiness of the window. Returns the report and the number of snapshots.
+///
+/// # Errors
+/// A case without a WaveTrain validation, a window that is empty or holds no snapshot or no
+/// load row, a missing or unreadable collection, snapshot or forces.csv, or an output that
+/// cannot be written.
+pub fn reanalyse_waves(
+    case: &Case,
+    run_dir: &Path,
+    from: Real,
+    to: Real,
+    out_dir: &Path,
+) -> Result<(WaveReport, usize), CaseError> {
+    let Some(Validation::WaveTrain { level, x_range, waves_from, .. }) = case.validation else {
+        return Err(CaseError::invalid("validation", "not WaveTrain", "a WaveTrain case to analyse waves"));
+    };
+    if !(from.is_finite() && to.is_finite() && to > from) {
+        return Err(CaseError::invalid("--to", to, format!("a time after --from = {from} s")));
+    }
+    let pvd = run_dir.join("particles.pvd");
+    let entries = read_pvd(&pvd).map_err(|e| CaseError::output(&pvd, e))?;
+    let mut surface = hydrofoil::ElevationMean::default();
+    for (_, path) in entries.iter().filter(|(t, _)| (from..=to).contains(t)) {
+        let (_, particles) = read_vtu::<2>(path).map_err(|e| CaseError::output(path, e))?;
+        surface.add(&hydrofoil::surface_elevation(&particles, x_range.0, x_range.1, case.dp, level, case.dp));
+    }
+    let times = |e: &[(Real, std::path::PathBuf)]| match (e.first(), e.last()) {
+        (Some(a), Some(b)) => format!("snapshots from {} s to {} s", a.0, b.0),
+        _ => "no snapshots".to_string(),
+    };
+    if surface.snapshots() == 0 {
+        return Err(CaseError::invalid(
+            "--from",
+            from,
+            format!(
+                "a window [--from, --to] that holds a snapshot ({} has {})",
+                pvd.display(),
+                times(&entries)
+            ),
+        ));
+    }
+    let forces = run_dir.join("forces.csv");
+    let (header, rows) = read_reference_csv(&forces).map_err(|e| CaseError::output(&forces, e))?;
+    let column = |name: &str| {
+        header.iter().position(|h| h == name).ok_or_else(|| {
+            CaseError::invalid(
+                format!("{} header", forces.display()),
+                header.join(","),
+                format!("a column {name}"),
+            )
+        })
+    };
+    let (ct, cb, cx, cy) = (column("t")?, column("body")?, column("fx")?, column("fy")?);
+    let window: Vec<_> = rows.iter().filter(|r| r[cb] == 0.0 && r[ct] > from && r[ct] <= to).collect();
+    if window.is_empty() {
+        return Err(CaseError::invalid(
+            "--from",
+            from,
+            format!("a window with load rows in {}", forces.display()),
+        ));
+    }
+    let mean = |c: usize| window.iter().map(|r| r[c]).sum::<Real>() / window.len() as Real;
+    let load = Some([mean(cx), mean(cy)]);
+    std::fs::create_dir_all(out_dir).map_err(|e| CaseError::output(out_dir, e))?;
+    let n = surface.snapshots();
+    let report = wave_report(case, out_dir, surface.mean(), n, load, level, waves_from)?;
+    Ok((report, n))
 }
 
 /// The gaps around the bodies of a finished 2D run, averaged over its VTK snapshots at
@@ -327,6 +449,131 @@ mod tests {
         let e = gaps_of_run(&case, &run, 1.0).unwrap_err().to_string();
         assert!(e.contains("--from") && e.contains("0.5"), "{e}");
         std::fs::remove_dir_all(&run).unwrap();
+    }
+
+    /// A run folder as the solver writes it, made by hand: snapshots whose only fluid is one
+    /// particle per surface bin, at the height that gives `eta(x, t)`, the load rows of
+    /// `forces` (t, fy) and a diagnostics.csv.
+    fn synthetic_run(
+        case: &Case,
+        dir: &Path,
+        times: &[Real],
+        eta: impl Fn(Real, Real) -> Real,
+        forces: &[(Real, Real)],
+    ) {
+        let Some(Validation::WaveTrain { level, x_range, .. }) = case.validation else { panic!() };
+        let _ = std::fs::remove_dir_all(dir);
+        std::fs::create_dir_all(dir.join("vtk")).unwrap();
+        let mut pvd = crate::output::PvdSeries::new(dir, "particles").unwrap();
+        let bins = ((x_range.1 - x_range.0) / case.dp).floor() as usize;
+        for (k, &t) in times.iter().enumerate() {
+            let mut p = sph_core::ParticleSet::<2>::new();
+            for b in 0..bins {
+                let x = x_range.0 + (b as Real + 0.5) * case.dp;
+                p.push(sph_core::NewParticle {
+                    position: sph_core::Vector::<2>::new(x, level + eta(x, t) - 0.5 * case.dp),
+                    velocity: sph_core::Vector::<2>::zeros(),
+                    mass: 0.1,
+                    density: 1000.0,
+                    pressure: 0.0,
+                    smoothing_length: case.dp,
+                    kind: sph_core::ParticleKind::Fluid,
+                });
+            }
+            let name = format!("vtk/p{k}.vtu");
+            crate::output::write_vtu(&dir.join(&name), &p, t).unwrap();
+            pvd.add(t, &name).unwrap();
+        }
+        let mut text = String::from("t,body,fx,fy,moment,cd,cl\n");
+        for (t, fy) in forces {
+            let _ = writeln!(text, "{t},0,5,{fy},0,0,0");
+        }
+        std::fs::write(dir.join("forces.csv"), text).unwrap();
+        std::fs::write(dir.join("diagnostics.csv"), "t,step\n0,0\n2,1234\n").unwrap();
+    }
+
+    fn wave_case(end_time: Real, steady_from: Real) -> Case {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases");
+        let mut case = Case::from_file(&dir.join("duncan_hydrofoil_2d.ron")).unwrap();
+        case.end_time = end_time;
+        if let Some(Validation::WaveTrain { steady_from: s, .. }) = case.validation.as_mut() {
+            *s = steady_from;
+        }
+        case
+    }
+
+    /// A sine of amplitude 5 mm and wavelength 0.41 m behind x = 1.15 m during the window, a
+    /// flat surface and a wrong load before it: the re-analysis sees only the window.
+    fn steady_sine(x: Real, t: Real) -> Real {
+        let k = 2.0 * std::f64::consts::PI / 0.41;
+        if t < 1.0 || x < 1.15 {
+            0.0
+        } else {
+            0.005 * (k * (x - 1.15)).sin()
+        }
+    }
+
+    #[test]
+    fn waves_are_reanalysed_over_the_window_only() {
+        let case = wave_case(2.0, 1.0);
+        let run = std::env::temp_dir().join(format!("naval-sph-waves-{}", std::process::id()));
+        synthetic_run(
+            &case,
+            &run,
+            &[0.5, 1.0, 1.5, 2.0],
+            steady_sine,
+            &[(0.5, 1000.0), (1.5, 60.0), (2.0, 80.0)],
+        );
+        let out = run.join("again");
+        let (w, n) = reanalyse_waves(&case, &run, 1.0, 2.0, &out).unwrap();
+        assert_eq!(n, 3);
+        assert!((w.train.wavelength / 0.41 - 1.0).abs() < 0.02, "{}", w.train.wavelength);
+        assert!(w.train.heights.len() >= 3, "{:?}", w.train.heights);
+        assert!(
+            w.train.heights.iter().take(3).all(|h| (h / 0.01 - 1.0).abs() < 0.05),
+            "{:?}",
+            w.train.heights
+        );
+        // The lift is the mean vertical load of the rows in (1, 2] s less the foil's buoyancy,
+        // rho0 g times the NACA 0012 area 0.0822 c^2 (Abbott & von Doenhoff's 0.685 t c).
+        let buoyancy = 1000.0 * 9.81 * 0.0822 * 0.203 * 0.203;
+        assert!((w.lift - (70.0 - buoyancy)).abs() < 0.5, "{} against {}", w.lift, 70.0 - buoyancy);
+        assert!((w.drag - 5.0).abs() < 1e-12);
+        for f in ["free_surface.csv", "free_surface.png", "waves.csv"] {
+            assert!(out.join(f).exists(), "{f}");
+        }
+        // A window with no snapshot, and one that ends before it starts, are refused.
+        let e = reanalyse_waves(&case, &run, 2.1, 3.0, &out).unwrap_err().to_string();
+        assert!(e.contains("--from") && e.contains("2 s"), "{e}");
+        let e = reanalyse_waves(&case, &run, 1.5, 1.0, &out).unwrap_err().to_string();
+        assert!(e.contains("--to"), "{e}");
+        std::fs::remove_dir_all(&run).unwrap();
+    }
+
+    #[test]
+    fn a_sweep_reuses_finished_runs_and_refuses_unfinished_ones() {
+        let case = wave_case(2.0, 1.0);
+        let out = std::env::temp_dir().join(format!("naval-sph-reuse-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let k0: Real = 9.81 / 0.64;
+        // Amplitudes falling as exp(-k0 h) at a fixed lift: the fitted slope is -k0.
+        for h in [0.21, 0.31] {
+            let scaled = move |x: Real, t: Real| steady_sine(x, t) * (-k0 * (h - 0.21)).exp();
+            let dir = out.join(format!("h_{h:.3}"));
+            synthetic_run(&case, &dir, &[0.5, 1.0, 1.5, 2.0], scaled, &[(1.5, 70.0), (2.0, 70.0)]);
+        }
+        let (rows, slope) = run_sweep(&case, Path::new("."), &[0.21, 0.31], &out, false, true).unwrap();
+        assert_eq!(rows.len(), 2);
+        assert!(rows.iter().all(|r| r.steps == 1234 && r.wall_seconds.is_nan()));
+        assert!((slope / -k0 - 1.0).abs() < 0.03, "slope {slope} against {}", -k0);
+        let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
+        assert!(md.contains("| 1234 | - |"), "{md}");
+        // A run that stopped early is not measured as if it had finished.
+        let short = out.join("h_0.310");
+        synthetic_run(&case, &short, &[0.5, 1.0, 1.5], steady_sine, &[(1.5, 70.0)]);
+        let e = run_sweep(&case, Path::new("."), &[0.21, 0.31], &out, false, true).unwrap_err().to_string();
+        assert!(e.contains("h_0.310") && e.contains("1.5 s") && e.contains("end_time"), "{e}");
+        std::fs::remove_dir_all(&out).unwrap();
     }
 
     #[test]
