@@ -23,6 +23,10 @@ fn every_case_runs_a_few_steps() {
         assert!(diag.starts_with("t,dt,step,particles,mass,kinetic_energy,rho_min,rho_max"), "{name}");
         let pvd = std::fs::read_to_string(opts.out_dir.join("particles.pvd")).unwrap();
         assert!(pvd.contains("vtk/particles_00000.vtu"), "{name}");
+        // The run records its case, and the record reads back to the same case.
+        let written = std::fs::read_to_string(opts.out_dir.join("case.ron")).unwrap();
+        let case = sph_cases::case::Case::from_file(&path).unwrap();
+        assert_eq!(sph_cases::case::Case::from_ron(&written).unwrap(), case, "{name}");
         ran += 1;
     }
     assert!(ran >= 4, "expected at least 4 case files, ran {ran}");

@@ -59,7 +59,8 @@ fn a_coarse_hydrofoil_makes_waves_of_the_linear_wavelength_and_lifts() {
     // The artefact in flow, from the snapshots read back: Adami's gap around the foil stays
     // below the bound its still-water test asserts (0.3), and the foil looks neither 10%
     // thicker nor 15% thinner than it is (in flow the fluid comes closer than dp/2: G < 0).
-    let (gaps, snapshots) = sph_cases::sweep::gaps_of_run(&case, &opts.out_dir, 5.5).expect("gaps");
+    let (gaps, snapshots) =
+        sph_cases::sweep::gaps_of_run(&case, &opts.out_dir, 5.5, f64::INFINITY).expect("gaps");
     let foil = &gaps.surfaces[0];
     eprintln!(
         "foil in flow: G = {:.3}, t_eff/t = {:.3} over {snapshots} snapshots",

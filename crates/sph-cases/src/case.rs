@@ -4,12 +4,12 @@
 //! refused. Units are SI (m, s, kg, Pa). Vectors have one component per dimension.
 
 use crate::CaseError;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use sph_core::Real;
 use std::path::Path;
 
 /// A case file.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Case {
     /// Short name (used for the default output folder).
@@ -79,7 +79,7 @@ pub struct Case {
 }
 
 /// Reference values of the force coefficients C = F / (rho0 U^2 L / 2).
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ForceCoefficients {
     /// Reference speed U, m/s (> 0).
@@ -95,7 +95,7 @@ fn default_band() -> (Real, Real) {
 }
 
 /// Kernel choice.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
 pub enum KernelName {
     /// Cubic spline (Monaghan & Lattanzio 1985), support 2h.
     CubicSpline,
@@ -116,7 +116,7 @@ impl KernelName {
 }
 
 /// Equation of state.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum EosConfig {
     /// Tait: p = B[(rho/rho0)^gamma - 1], B = c0^2 rho0/gamma.
@@ -135,7 +135,7 @@ pub enum EosConfig {
 
 /// How c0 is chosen. The rule: c0 at least ten times the largest flow speed keeps the Mach
 /// number below 0.1 and density variations near 1%.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
 pub enum SoundSpeed {
     /// c0 given directly, m/s.
     Fixed(Real),
@@ -147,7 +147,7 @@ pub enum SoundSpeed {
 }
 
 /// Viscosity model.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum ViscosityConfig {
     /// Monaghan (1992) artificial viscosity.
@@ -170,7 +170,7 @@ pub enum ViscosityConfig {
 }
 
 /// Density diffusion.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum DiffusionConfig {
     /// No diffusion term.
@@ -188,7 +188,7 @@ pub enum DiffusionConfig {
 }
 
 /// Wall model (see docs/boundaries.md).
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
 pub enum BoundaryName {
     /// Dalrymple & Knio (2001) dynamic boundary particles.
     Dynamic,
@@ -217,7 +217,7 @@ impl BoundaryName {
 }
 
 /// Velocity condition of a wall that mirrors the fluid velocity.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
 pub enum WallSlipName {
     /// Zero velocity at the wall surface.
     NoSlip,
@@ -226,7 +226,7 @@ pub enum WallSlipName {
 }
 
 /// Time integrator.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum IntegratorConfig {
     /// Verlet with a corrective step every `corrector_every` steps (DualSPHysics: 40).
@@ -239,7 +239,7 @@ pub enum IntegratorConfig {
 }
 
 /// A rectangular tank with walls of fixed particles, and blocks of fluid inside it.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Geometry {
     /// Inner lower corner of the tank (the wall surfaces), m.
@@ -274,7 +274,7 @@ pub struct Geometry {
 }
 
 /// A body of fixed wall particles, in layers that follow its surface, with wall normals.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum BodyConfig {
     /// A circular cylinder.
@@ -300,7 +300,7 @@ pub enum BodyConfig {
 }
 
 /// A box of fluid.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct FluidBlock {
     /// Lower corner, m.
@@ -318,7 +318,7 @@ pub struct FluidBlock {
 }
 
 /// Whether a zone lets fluid in or out.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
 pub enum OpenKind {
     /// Prescribed velocity, hydrostatic pressure; buffer particles become fluid.
     Inlet,
@@ -328,7 +328,7 @@ pub enum OpenKind {
 
 /// An open boundary: the slab of `layers` particle layers behind a plane (see
 /// docs/towing_tank.md).
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct OpenBoundaryConfig {
     /// Inlet or outlet.
@@ -361,7 +361,7 @@ pub struct OpenBoundaryConfig {
 }
 
 /// The density of an open boundary's buffer particles.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq, Default)]
 pub enum ZoneDensity {
     /// Hydrostatic under the zone's level.
     #[default]
@@ -371,7 +371,7 @@ pub enum ZoneDensity {
 }
 
 /// The velocity of an open boundary's buffer particles.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 pub enum BufferVelocityConfig {
     /// One velocity, m/s (one component per dimension).
     Uniform(Vec<Real>),
@@ -384,7 +384,7 @@ pub enum BufferVelocityConfig {
 }
 
 /// A water-level gauge.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Gauge {
     /// Column name in gauges.csv.
@@ -394,7 +394,7 @@ pub struct Gauge {
 }
 
 /// Dam-break front tracking along x.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Front {
     /// x of the wall behind the column, m.
@@ -402,7 +402,7 @@ pub struct Front {
 }
 
 /// A validation metric computed after the run.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum Validation {
     /// Front position Z = x/a against T = t sqrt(2 g / a) (Martin & Moyce 1952).
@@ -475,6 +475,16 @@ impl Case {
         let case: Case = ron::from_str(text).map_err(|e| CaseError::Parse(describe_parse_error(text, &e)))?;
         case.validate()?;
         Ok(case)
+    }
+
+    /// The case as RON text that [`Case::from_ron`] reads back to an equal case, every field
+    /// written (defaults included): the record of what a run used (`case.ron` in its folder).
+    ///
+    /// # Errors
+    /// Only if RON cannot write a value, which these types do not produce.
+    pub fn to_ron(&self) -> Result<String, CaseError> {
+        ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default())
+            .map_err(|e| CaseError::Parse(format!("cannot write the case as RON: {e}")))
     }
 
     /// Smoothing length h, m.

@@ -125,6 +125,9 @@ enum Command {
         /// Average the snapshots at or after this time, s.
         #[arg(long, default_value_t = 0.0)]
         from: f64,
+        /// ... and at or before this time, s (default: to the end).
+        #[arg(long)]
+        to: Option<f64>,
         /// The overrides the run used, FIELD=VALUE (repeatable).
         #[arg(long = "set", value_name = "FIELD=VALUE")]
         sets: Vec<String>,
@@ -194,10 +197,18 @@ fn waves(
     Ok(())
 }
 
-fn gaps(case_path: PathBuf, run: PathBuf, from: f64, sets: Vec<String>) -> Result<(), String> {
+fn gaps(
+    case_path: PathBuf,
+    run: PathBuf,
+    from: f64,
+    to: Option<f64>,
+    sets: Vec<String>,
+) -> Result<(), String> {
     let case = load_case(&case_path, &sets)?;
-    let (g, n) = sph_cases::sweep::gaps_of_run(&case, &run, from).map_err(|e| e.to_string())?;
-    let about = format!("boundary {}, {n} snapshots at t >= {from} s", case.boundary.as_str());
+    let (g, n) = sph_cases::sweep::gaps_of_run(&case, &run, from, to.unwrap_or(f64::INFINITY))
+        .map_err(|e| e.to_string())?;
+    let window = to.map_or(format!("t >= {from} s"), |to| format!("{from} s <= t <= {to} s"));
+    let about = format!("boundary {}, {n} snapshots at {window}", case.boundary.as_str());
     let comment =
         format!("gap ratio per bin around the bodies in flow, {about}, made by: {}", command_line());
     let md =
@@ -277,7 +288,7 @@ fn main() -> ExitCode {
             done(sweep(case, submergences, out, sets, quiet, threads, reuse))
         }
         Command::Waves { case, run, from, to, out, sets } => done(waves(case, run, from, to, out, sets)),
-        Command::Gaps { case, run, from, sets } => done(gaps(case, run, from, sets)),
+        Command::Gaps { case, run, from, to, sets } => done(gaps(case, run, from, to, sets)),
         Command::Artefact { tank, bodies, channel, out, refine, models, threads } => {
             done(artefact([tank, bodies, channel], out, refine, models, threads))
         }

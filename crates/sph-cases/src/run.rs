@@ -137,6 +137,10 @@ fn run_dim<const D: usize>(case: &Case, case_dir: &Path, opts: &RunOptions) -> R
     let (mut solver, info) = build::solver::<D>(case)?;
     let dir = opts.out_dir.clone();
     std::fs::create_dir_all(dir.join("vtk")).map_err(|e| CaseError::output(&dir, e))?;
+    // The case as run, overrides applied: what `sweep --reuse` checks a folder against, and
+    // what reruns the run.
+    let case_path = dir.join("case.ron");
+    std::fs::write(&case_path, case.to_ron()?).map_err(|e| CaseError::output(&case_path, e))?;
     let reference = match &case.validation {
         Some(Validation::DamBreakFront { reference, .. }) => {
             let path = case_dir.join(reference);

@@ -28,6 +28,9 @@ pub struct SweepRow {
     pub steps: u64,
     /// See `steps`.
     pub wall_seconds: Real,
+    /// What the waves were measured from: the run's own mean surface, or N snapshots of a
+    /// reused run that did not record its case.
+    pub source: String,
 }
 
 impl SweepRow {
@@ -94,11 +97,13 @@ pub fn at_submergence(case: &Case, submergence: Real) -> Result<Case, CaseError>
 /// ln(A / Gamma) against h, 1/m.
 ///
 /// With `reuse`, a submergence whose folder already holds a finished run (its last snapshot at
-/// or after the case's end_time) is not run again: its waves are measured from its snapshots
-/// over [steady_from, end_time] by [`reanalyse_waves`] (written to its `reanalysed` folder).
-/// So a sweep too long for one sitting can be run a depth at a time, or assembled from runs
-/// made by `sph-cases run` with the same case, and every depth is measured over the same
-/// window.
+/// or after the case's end_time) is not run again. A run that recorded its case (case.ron)
+/// must have been made with this case at this submergence, and its own mean surface is used;
+/// an older run without the record is measured from its snapshots over
+/// [steady_from, end_time] by [`reanalyse_waves`] (noisier: a snapshot every output interval
+/// instead of a sample every diagnostics interval). Either way the analysis is written to the
+/// folder's `reanalysed` folder. So a sweep too long for one sitting can be run a depth at a
+/// time, or assembled from runs made by `sph-cases run` with the same case.
 ///
 /// # Errors
 /// As [`at_submergence`], a run that fails (its error is returned, naming the submergence), a
@@ -133,7 +138,13 @@ pub fn run_sweep(
         let r = run_case(c, case_dir, &opts)
             .map_err(|e| CaseError::invalid(format!("run at submergence {h} m"), e, "a run that finishes"))?;
         let waves = r.waves.ok_or_else(|| CaseError::invalid("validation", "none", "WaveTrain"))?;
-        rows.push(SweepRow { submergence: h, waves, steps: r.steps, wall_seconds: r.wall_seconds });
+        rows.push(SweepRow {
+            submergence: h,
+            waves,
+            steps: r.steps,
+            wall_seconds: r.wall_seconds,
+            source: "the run's mean surface".to_string(),
+        });
     }
     let points: Vec<_> = rows.iter().map(|r| (r.submergence, r.log_amplitude_per_circulation())).collect();
     let fit = fit_line(&points);
@@ -141,39 +152,68 @@ pub fn run_sweep(
     Ok((rows, fit.1))
 }
 
-/// The row of a finished run in `run_dir`, measured over [steady_from, end_time] of `case`
-/// from its snapshots; steps from the last row of its diagnostics.csv, wall-clock time unknown
-/// (NaN).
+/// The row of a finished run in `run_dir`, measured over [steady_from, end_time] of `case`.
+/// A run that recorded its case (`case.ron`, written by every run) must have been made with
+/// exactly `case`; its own mean surface (free_surface.csv, sampled at every diagnostics
+/// interval) is then used. A run without the record is measured from its snapshots, which
+/// the row says. Steps come from the last row of its diagnostics.csv; the wall-clock time is
+/// unknown (NaN).
 fn reused_row(case: &Case, h: Real, run_dir: &Path) -> Result<SweepRow, CaseError> {
-    let Some(Validation::WaveTrain { steady_from, .. }) = case.validation else {
+    let Some(Validation::WaveTrain { level, steady_from, waves_from, .. }) = case.validation else {
         return Err(CaseError::invalid(
             "validation",
             "not WaveTrain",
             "a WaveTrain case for a submergence sweep",
         ));
     };
+    let folder = format!("{} (submergence {h} m)", run_dir.display());
     let pvd = run_dir.join("particles.pvd");
     let last = read_pvd(&pvd).map_err(|e| CaseError::output(&pvd, e))?.last().map_or(Real::NAN, |e| e.0);
     let finished = last >= case.end_time * (1.0 - 1e-9);
     if !finished {
         return Err(CaseError::invalid(
-            format!("{} (submergence {h} m)", run_dir.display()),
+            &folder,
             format!("a run whose last snapshot is at {last} s"),
             format!("a run that reached end_time = {} s: rerun it, or leave out --reuse", case.end_time),
         ));
     }
-    let (waves, _) = reanalyse_waves(case, run_dir, steady_from, case.end_time, &run_dir.join("reanalysed"))?;
     let diagnostics = run_dir.join("diagnostics.csv");
     let (header, rows) = read_reference_csv(&diagnostics).map_err(|e| CaseError::output(&diagnostics, e))?;
-    let steps =
-        header.iter().position(|n| n == "step").and_then(|c| rows.last().map(|r| r[c])).ok_or_else(|| {
+    let column = |name: &str| {
+        header.iter().position(|n| n == name).ok_or_else(|| {
             CaseError::invalid(
                 diagnostics.display().to_string(),
-                "no step column or rows",
-                "a run's diagnostics",
+                header.join(","),
+                format!("a column {name}"),
             )
-        })?;
-    Ok(SweepRow { submergence: h, waves, steps: steps as u64, wall_seconds: Real::NAN })
+        })
+    };
+    let (ct, cs) = (column("t")?, column("step")?);
+    let steps = rows.last().map_or(0.0, |r| r[cs]) as u64;
+    let out = run_dir.join("reanalysed");
+    let recorded = run_dir.join("case.ron");
+    let (waves, source) = if recorded.exists() {
+        let text = std::fs::read_to_string(&recorded).map_err(|e| CaseError::output(&recorded, e))?;
+        if Case::from_ron(&text)? != *case {
+            return Err(CaseError::invalid(
+                &folder,
+                format!("a run made with another case ({})", recorded.display()),
+                "a run of the sweep's case at this submergence (the same file and --set), or leave out --reuse",
+            ));
+        }
+        let path = run_dir.join("free_surface.csv");
+        let (_, eta) = read_reference_csv(&path).map_err(|e| CaseError::output(&path, e))?;
+        let elevation: Vec<(Real, Real)> = eta.iter().map(|r| (r[0], r[1])).collect();
+        let samples = rows.iter().filter(|r| r[ct] >= steady_from && r[ct] <= case.end_time).count();
+        let load = Some(window_load(run_dir, steady_from, case.end_time)?);
+        std::fs::create_dir_all(&out).map_err(|e| CaseError::output(&out, e))?;
+        let w = wave_report(case, &out, elevation, samples, load, level, waves_from)?;
+        (w, "the run's mean surface".to_string())
+    } else {
+        let (w, n) = reanalyse_waves(case, run_dir, steady_from, case.end_time, &out)?;
+        (w, format!("{n} snapshots"))
+    };
+    Ok(SweepRow { submergence: h, waves, steps, wall_seconds: Real::NAN, source })
 }
 
 /// Writes the sweep's files; `fit` is the line (a, b) through (h, ln(A / Gamma)).
@@ -210,13 +250,13 @@ fn write_sweep(case: &Case, rows: &[SweepRow], fit: (Real, Real), out_dir: &Path
     csv.flush().map_err(|e| CaseError::output(&csv_path, e))?;
 
     let mut md = String::new();
-    let _ = writeln!(md, "| h (m) | first wave height (m) | wavelength (m) | C_l | Gamma (m^2/s) | ln(A/Gamma) | 2 A point vortex (m) | 2 A thin-airfoil (m) | steps | wall-clock s |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "| h (m) | first wave height (m) | wavelength (m) | C_l | Gamma (m^2/s) | ln(A/Gamma) | 2 A point vortex (m) | 2 A thin-airfoil (m) | steps | wall-clock s | measured from |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
     for r in rows {
         let w = &r.waves;
         let _ = writeln!(
             md,
-            "| {:.3} | {:.4} | {:.4} | {:.3} | {:.4} | {:.3} | {:.4} | {:.4} | {} | {} |",
+            "| {:.3} | {:.4} | {:.4} | {:.3} | {:.4} | {:.3} | {:.4} | {:.4} | {} | {} | {} |",
             r.submergence,
             r.first_height(),
             w.train.wavelength,
@@ -226,7 +266,8 @@ fn write_sweep(case: &Case, rows: &[SweepRow], fit: (Real, Real), out_dir: &Path
             2.0 * w.amplitude_point_vortex,
             2.0 * w.amplitude_thin_airfoil,
             r.steps,
-            if r.wall_seconds.is_finite() { format!("{:.0}", r.wall_seconds) } else { "-".to_string() }
+            if r.wall_seconds.is_finite() { format!("{:.0}", r.wall_seconds) } else { "-".to_string() },
+            r.source
         );
     }
     let _ = writeln!(
@@ -320,6 +361,16 @@ pub fn reanalyse_waves(
             ),
         ));
     }
+    let load = Some(window_load(run_dir, from, to)?);
+    std::fs::create_dir_all(out_dir).map_err(|e| CaseError::output(out_dir, e))?;
+    let n = surface.snapshots();
+    let report = wave_report(case, out_dir, surface.mean(), n, load, level, waves_from)?;
+    Ok((report, n))
+}
+
+/// The mean load on body 0 (horizontal, vertical; N/m) of the rows of `run_dir/forces.csv`
+/// that end in (`from`, `to`] (each row is the mean over one diagnostics interval).
+fn window_load(run_dir: &Path, from: Real, to: Real) -> Result<[Real; 2], CaseError> {
     let forces = run_dir.join("forces.csv");
     let (header, rows) = read_reference_csv(&forces).map_err(|e| CaseError::output(&forces, e))?;
     let column = |name: &str| {
@@ -341,32 +392,37 @@ pub fn reanalyse_waves(
         ));
     }
     let mean = |c: usize| window.iter().map(|r| r[c]).sum::<Real>() / window.len() as Real;
-    let load = Some([mean(cx), mean(cy)]);
-    std::fs::create_dir_all(out_dir).map_err(|e| CaseError::output(out_dir, e))?;
-    let n = surface.snapshots();
-    let report = wave_report(case, out_dir, surface.mean(), n, load, level, waves_from)?;
-    Ok((report, n))
+    Ok([mean(cx), mean(cy)])
 }
 
 /// The gaps around the bodies of a finished 2D run, averaged over its VTK snapshots at
-/// times >= `from` (s): reads `run_dir/particles.pvd`. Returns the average and the number
+/// times in [`from`, `to`] (s; `to` may be infinite): reads `run_dir/particles.pvd`. Returns the average and the number
 /// of snapshots.
 ///
 /// # Errors
 /// A missing or unreadable collection or snapshot, no snapshot at or after `from`, or a case
 /// that [`artefact::measure_bodies`] refuses.
-pub fn gaps_of_run(case: &Case, run_dir: &Path, from: Real) -> Result<(BodyGaps, usize), CaseError> {
+pub fn gaps_of_run(
+    case: &Case,
+    run_dir: &Path,
+    from: Real,
+    to: Real,
+) -> Result<(BodyGaps, usize), CaseError> {
     let pvd = run_dir.join("particles.pvd");
     let entries = read_pvd(&pvd).map_err(|e| CaseError::output(&pvd, e))?;
     let mut measures = Vec::new();
-    for (_, path) in entries.iter().filter(|(t, _)| *t >= from) {
+    for (_, path) in entries.iter().filter(|(t, _)| *t >= from && *t <= to) {
         let (_, particles) = read_vtu::<2>(path).map_err(|e| CaseError::output(path, e))?;
         measures.push(artefact::measure_bodies(case, &particles)?);
     }
     let n = measures.len();
     let last = entries.last().map_or(Real::NAN, |e| e.0);
     let gaps = BodyGaps::average(&measures).ok_or_else(|| {
-        CaseError::invalid("--from", from, format!("a time at or before the last snapshot, {last} s"))
+        CaseError::invalid(
+            "--from",
+            from,
+            format!("a window [--from, --to] with a snapshot (the last is at {last} s)"),
+        )
     })?;
     Ok((gaps, n))
 }
@@ -435,7 +491,8 @@ mod tests {
             pvd.add(t, &name).unwrap();
         }
         let direct = artefact::measure_bodies(&case, solver.particles()).unwrap();
-        let (gaps, n) = gaps_of_run(&case, &run, 0.25).unwrap();
+        let (gaps, n) = gaps_of_run(&case, &run, 0.25, Real::INFINITY).unwrap();
+        assert_eq!(gaps_of_run(&case, &run, 0.0, 0.25).unwrap().1, 1, "the window's end is kept to");
         assert_eq!(n, 1);
         assert_eq!(gaps, direct);
         // Cylinder and foil, each with its bins; the initial lattice leaves a small gap.
@@ -446,7 +503,7 @@ mod tests {
         let csv = std::fs::read_to_string(run.join("body_gap.csv")).unwrap();
         assert_eq!(csv.lines().count(), 2 + gaps.bins.len());
         assert!(csv.lines().skip(1).all(|l| l.split(',').count() == 5), "{csv}");
-        let e = gaps_of_run(&case, &run, 1.0).unwrap_err().to_string();
+        let e = gaps_of_run(&case, &run, 1.0, Real::INFINITY).unwrap_err().to_string();
         assert!(e.contains("--from") && e.contains("0.5"), "{e}");
         std::fs::remove_dir_all(&run).unwrap();
     }
@@ -567,7 +624,27 @@ mod tests {
         assert!(rows.iter().all(|r| r.steps == 1234 && r.wall_seconds.is_nan()));
         assert!((slope / -k0 - 1.0).abs() < 0.03, "slope {slope} against {}", -k0);
         let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
-        assert!(md.contains("| 1234 | - |"), "{md}");
+        assert!(md.contains("| 1234 | - | 3 snapshots |"), "{md}");
+        // A run that recorded its case is measured from its own mean surface, and only if
+        // the case is the sweep's at that depth.
+        let dir = out.join("h_0.210");
+        let own = at_submergence(&case, 0.21).unwrap();
+        std::fs::write(dir.join("case.ron"), own.to_ron().unwrap()).unwrap();
+        let mut text = String::from("# made by the test\nx,eta\n");
+        for k in 0..600 {
+            let x = 0.2 + 0.0055 * k as Real;
+            let _ = writeln!(text, "{x},{}", 2.0 * steady_sine(x, 1.5));
+        }
+        std::fs::write(dir.join("free_surface.csv"), text).unwrap();
+        let (rows, _) = run_sweep(&case, Path::new("."), &[0.21, 0.31], &out, false, true).unwrap();
+        assert_eq!(rows[0].source, "the run's mean surface");
+        assert!((rows[0].first_height() / 0.02 - 1.0).abs() < 0.05, "{}", rows[0].first_height());
+        assert_eq!(rows[1].source, "3 snapshots");
+        let other = at_submergence(&case, 0.25).unwrap();
+        std::fs::write(dir.join("case.ron"), other.to_ron().unwrap()).unwrap();
+        let e = run_sweep(&case, Path::new("."), &[0.21, 0.31], &out, false, true).unwrap_err().to_string();
+        assert!(e.contains("h_0.210") && e.contains("another case"), "{e}");
+        std::fs::write(dir.join("case.ron"), own.to_ron().unwrap()).unwrap();
         // A run that stopped early is not measured as if it had finished.
         let short = out.join("h_0.310");
         synthetic_run(&case, &short, &[0.5, 1.0, 1.5], steady_sine, &[(1.5, 70.0)]);
