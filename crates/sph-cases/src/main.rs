@@ -6,6 +6,25 @@ use sph_cases::run::{run_file_with, RunOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// Prints a line to stdout, as `println!` does, except that a reader that has gone away
+/// (`sph-cases ... | head`) ends the program quietly, as Unix tools do, instead of a panic.
+/// Every command writes its files before it prints, so nothing is lost.
+macro_rules! say {
+    ($($arg:tt)*) => { say(format_args!($($arg)*)) };
+}
+
+fn say(line: std::fmt::Arguments) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_fmt(line).and_then(|()| out.write_all(b"\n")) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: cannot write to stdout: {e}");
+        std::process::exit(1);
+    }
+}
+
 #[derive(Parser)]
 #[command(name = "sph-cases", version, about = "Weakly compressible SPH for free-surface naval flows")]
 struct Cli {
@@ -155,8 +174,8 @@ fn sweep(
     std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     sph_cases::sweep::run_sweep(&case, dir, &submergences, &out, !quiet, reuse).map_err(|e| e.to_string())?;
     let md = std::fs::read_to_string(out.join("sweep.md")).map_err(|e| e.to_string())?;
-    println!("{md}");
-    println!("written to {}", out.display());
+    say!("{md}");
+    say!("written to {}", out.display());
     Ok(())
 }
 
@@ -180,8 +199,8 @@ fn waves(
     let out = out.unwrap_or_else(|| run.join(format!("waves_{from}_{to}")));
     let (w, n) = sph_cases::sweep::reanalyse_waves(&case, &run, from, to, &out).map_err(|e| e.to_string())?;
     let heights: Vec<String> = w.train.heights.iter().take(3).map(|h| format!("{h:.5}")).collect();
-    println!("{n} snapshots in [{from}, {to}] s");
-    println!(
+    say!("{n} snapshots in [{from}, {to}] s");
+    say!(
         "waves: wavelength {:.4} m from {} zero crossings (linear {:.4} m, {:+.2}%); heights [{}] m",
         w.train.wavelength,
         w.train.zero_crossings.len(),
@@ -189,11 +208,11 @@ fn waves(
         100.0 * (w.train.wavelength / w.wavelength_linear - 1.0),
         heights.join(", ")
     );
-    println!(
+    say!(
         "lift {:.3} N/m (C_l {:.4}), drag {:.3} N/m; circulation {:.5} m^2/s; linear amplitude {:.5} m (point vortex at {:.3} m), {:.5} m (thin-airfoil load)",
         w.lift, w.lift_coefficient, w.drag, w.circulation, w.amplitude_point_vortex, w.depth, w.amplitude_thin_airfoil
     );
-    println!("written to {}", out.display());
+    say!("written to {}", out.display());
     Ok(())
 }
 
@@ -213,9 +232,9 @@ fn gaps(
         format!("gap ratio per bin around the bodies in flow, {about}, made by: {}", command_line());
     let md =
         sph_cases::sweep::write_gaps(&g, &run.join("body_gap.csv"), &comment).map_err(|e| e.to_string())?;
-    println!("{about}\n");
-    println!("{md}");
-    println!("written to {}", run.join("body_gap.csv").display());
+    say!("{about}\n");
+    say!("{md}");
+    say!("written to {}", run.join("body_gap.csv").display());
     Ok(())
 }
 
@@ -269,8 +288,8 @@ fn artefact(
     let results = artefact::run_all(&cases, &models, true);
     artefact::write_report(&results, &cases, &out, &command_line()).map_err(|e| e.to_string())?;
     let md = std::fs::read_to_string(out.join("artefact.md")).map_err(|e| e.to_string())?;
-    println!("{md}");
-    println!("written to {}", out.display());
+    say!("{md}");
+    say!("written to {}", out.display());
     Ok(())
 }
 
@@ -322,17 +341,19 @@ fn main() -> ExitCode {
             eprintln!("case {} -> {}", case.display(), out_dir.display());
             match run_file_with(&case, &sets, &opts) {
                 Ok(r) => {
-                    println!("{}", r.description);
-                    println!(
+                    say!("{}", r.description);
+                    say!(
                         "particles: {} fluid + {} wall ({} layers), h = {:.4e} m, c0 = {:.3} m/s, equivalent viscosity {:.3e} m^2/s",
                         r.info.fluid, r.info.boundary, r.info.wall_layers, r.info.h, r.info.c0, r.info.nu_equivalent
                     );
-                    println!(
+                    say!(
                         "steps: {}, simulated {:.4} s in {:.2} s wall-clock",
-                        r.steps, r.time, r.wall_seconds
+                        r.steps,
+                        r.time,
+                        r.wall_seconds
                     );
                     if let Some(f) = &r.front {
-                        println!(
+                        say!(
                             "front vs Martin & Moyce: mean relative error {:.2}% (max {:.2}%, {} points); \
                              surge speed dZ/dT {:.3} (experiment {:.3})",
                             100.0 * f.mean_relative,
@@ -347,10 +368,10 @@ fn main() -> ExitCode {
                             .iter()
                             .map(|b| (b.p_mean - b.p_exact).abs() / b.p_exact.max(1e-300))
                             .fold(0.0, f64::max);
-                        println!("hydrostatic pressure: worst bin relative error {:.2}%", 100.0 * worst);
+                        say!("hydrostatic pressure: worst bin relative error {:.2}%", 100.0 * worst);
                     }
                     if let Some(w) = &r.waves {
-                        println!(
+                        say!(
                             "waves: wavelength {:.4} m from {} zero crossings (linear {:.4} m, {:+.1}%); \
                              heights {:?} m",
                             w.train.wavelength,
@@ -364,7 +385,7 @@ fn main() -> ExitCode {
                                 .map(|h| (h * 1e4).round() / 1e4)
                                 .collect::<Vec<_>>()
                         );
-                        println!(
+                        say!(
                             "lift {:.3} N/m (C_l {:.3}), drag {:.3} N/m; circulation {:.5} m^2/s; \
                              linear amplitude {:.4} m (point vortex at {:.3} m), {:.4} m (thin-airfoil load)",
                             w.lift,
@@ -376,7 +397,7 @@ fn main() -> ExitCode {
                             w.amplitude_thin_airfoil
                         );
                     }
-                    println!("throughput: {:.3e} particle-steps/s", r.throughput);
+                    say!("throughput: {:.3e} particle-steps/s", r.throughput);
                     ExitCode::SUCCESS
                 }
                 Err(e) => {

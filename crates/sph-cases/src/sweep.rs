@@ -15,7 +15,7 @@ use crate::run::{run_case, wave_report, RunOptions, WaveReport};
 use crate::CaseError;
 use sph_core::Real;
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// One run of the sweep.
 #[derive(Debug, Clone)]
@@ -177,18 +177,9 @@ fn reused_row(case: &Case, h: Real, run_dir: &Path) -> Result<SweepRow, CaseErro
             format!("a run that reached end_time = {} s: rerun it, or leave out --reuse", case.end_time),
         ));
     }
-    let diagnostics = run_dir.join("diagnostics.csv");
-    let (header, rows) = read_reference_csv(&diagnostics).map_err(|e| CaseError::output(&diagnostics, e))?;
-    let column = |name: &str| {
-        header.iter().position(|n| n == name).ok_or_else(|| {
-            CaseError::invalid(
-                diagnostics.display().to_string(),
-                header.join(","),
-                format!("a column {name}"),
-            )
-        })
-    };
-    let (ct, cs) = (column("t")?, column("step")?);
+    let diagnostics = RunCsv::read(run_dir.join("diagnostics.csv"))?;
+    let (ct, cs) = (diagnostics.column("t")?, diagnostics.column("step")?);
+    let rows = &diagnostics.rows;
     let steps = rows.last().map_or(0.0, |r| r[cs]) as u64;
     let out = run_dir.join("reanalysed");
     let recorded = run_dir.join("case.ron");
@@ -368,27 +359,44 @@ pub fn reanalyse_waves(
     Ok((report, n))
 }
 
-/// The mean load on body 0 (horizontal, vertical; N/m) of the rows of `run_dir/forces.csv`
-/// that end in (`from`, `to`] (each row is the mean over one diagnostics interval).
-fn window_load(run_dir: &Path, from: Real, to: Real) -> Result<[Real; 2], CaseError> {
-    let forces = run_dir.join("forces.csv");
-    let (header, rows) = read_reference_csv(&forces).map_err(|e| CaseError::output(&forces, e))?;
-    let column = |name: &str| {
-        header.iter().position(|h| h == name).ok_or_else(|| {
+/// A CSV file a run wrote (forces.csv, diagnostics.csv): its header and numeric rows, with
+/// columns looked up by name so that a file of another layout is an error naming the column.
+struct RunCsv {
+    path: PathBuf,
+    header: Vec<String>,
+    rows: Vec<Vec<Real>>,
+}
+
+impl RunCsv {
+    fn read(path: PathBuf) -> Result<Self, CaseError> {
+        let (header, rows) = read_reference_csv(&path).map_err(|e| CaseError::output(&path, e))?;
+        Ok(Self { path, header, rows })
+    }
+
+    /// The index of the column `name`.
+    fn column(&self, name: &str) -> Result<usize, CaseError> {
+        self.header.iter().position(|n| n == name).ok_or_else(|| {
             CaseError::invalid(
-                format!("{} header", forces.display()),
-                header.join(","),
+                format!("{} header", self.path.display()),
+                self.header.join(","),
                 format!("a column {name}"),
             )
         })
-    };
+    }
+}
+
+/// The mean load on body 0 (horizontal, vertical; N/m) of the rows of `run_dir/forces.csv`
+/// that end in (`from`, `to`] (each row is the mean over one diagnostics interval).
+fn window_load(run_dir: &Path, from: Real, to: Real) -> Result<[Real; 2], CaseError> {
+    let forces = RunCsv::read(run_dir.join("forces.csv"))?;
+    let column = |name: &str| forces.column(name);
     let (ct, cb, cx, cy) = (column("t")?, column("body")?, column("fx")?, column("fy")?);
-    let window: Vec<_> = rows.iter().filter(|r| r[cb] == 0.0 && r[ct] > from && r[ct] <= to).collect();
+    let window: Vec<_> = forces.rows.iter().filter(|r| r[cb] == 0.0 && r[ct] > from && r[ct] <= to).collect();
     if window.is_empty() {
         return Err(CaseError::invalid(
             "--from",
             from,
-            format!("a window with load rows in {}", forces.display()),
+            format!("a window with load rows in {}", forces.path.display()),
         ));
     }
     let mean = |c: usize| window.iter().map(|r| r[c]).sum::<Real>() / window.len() as Real;
