@@ -1,6 +1,7 @@
 //! Duncan's hydrofoil (issue 6), coarse: c/dp = 10, about 4,000 fluid particles, 9 s of flow.
 //! Waves form behind the foil, their wavelength is within 10% of the linear 2 pi U^2 / g, and
-//! the lift (vertical load less buoyancy) is positive. The gap between the foil and the fluid
+//! the lift (vertical load less buoyancy) is positive. The current under the train is faster
+//! than U, and the waves' length is within 4% of the one that stands still in it. The gap between the foil and the fluid
 //! (the boundary-layer artefact, measured in flow from the run's VTK snapshots) stays small.
 
 mod common;
@@ -40,6 +41,12 @@ fn a_coarse_hydrofoil_makes_waves_of_the_linear_wavelength_and_lifts() {
         w.amplitude_point_vortex,
         w.amplitude_thin_airfoil
     );
+    eprintln!(
+        "current under the train {:.4} m/s, standing wavelength in it {:.4} m ({:+.2}% measured)",
+        w.current,
+        w.wavelength_in_current,
+        100.0 * (w.train.wavelength / w.wavelength_in_current - 1.0)
+    );
     assert!(w.train.crests.len() >= 3 && w.train.troughs.len() >= 3, "waves behind the foil: {:?}", w.train);
     assert!(w.train.heights.iter().take(3).all(|h| *h > 0.0));
     let error = (w.train.wavelength / w.wavelength_linear - 1.0).abs();
@@ -51,9 +58,28 @@ fn a_coarse_hydrofoil_makes_waves_of_the_linear_wavelength_and_lifts() {
         100.0 * error
     );
     assert!(w.lift > 0.0, "lift {}", w.lift);
-    for file in
-        ["free_surface.csv", "free_surface.png", "waves.csv", "forces.csv", "paths.png", "streamlines.png"]
-    {
+    // The foil's wake slows the stream at its depth, so the layers over it run faster than U
+    // (mass is conserved between inlet and outlet), and the waves stand still in that faster
+    // current: their length is closer to the standing wavelength in it than to the linear
+    // one (measured: +2.1% against +6.1% at this resolution).
+    assert!(w.current > 0.8 && w.current < 0.84, "current under the train {} m/s", w.current);
+    let error_in_current = (w.train.wavelength / w.wavelength_in_current - 1.0).abs();
+    assert!(
+        error_in_current <= 0.04 && error_in_current < error,
+        "wavelength {} vs {} standing in the current {}",
+        w.train.wavelength,
+        w.wavelength_in_current,
+        w.current
+    );
+    for file in [
+        "free_surface.csv",
+        "free_surface.png",
+        "waves.csv",
+        "forces.csv",
+        "paths.png",
+        "streamlines.png",
+        "current.csv",
+    ] {
         assert!(opts.out_dir.join(file).exists(), "{file}");
     }
     // The artefact in flow, from the snapshots read back: Adami's gap around the foil stays

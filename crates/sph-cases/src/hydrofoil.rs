@@ -206,6 +206,27 @@ impl MeanField {
         }
     }
 
+    /// The mean horizontal velocity in each row of cells over the columns whose centres lie
+    /// in [`x0`, `x1`] (m): (vertical coordinate of the row's centre, u, particle samples),
+    /// from the bed up, rows without a sample left out. Each particle sample weighs the same,
+    /// so a row that the free surface cuts weighs what it holds.
+    pub fn layers(&self, x0: Real, x1: Real) -> Vec<(Real, Real, Real)> {
+        let columns: Vec<usize> = (0..self.n[0])
+            .filter(|&i| (x0..=x1).contains(&(self.origin[0] + (i as Real + 0.5) * self.cell)))
+            .collect();
+        (0..self.n[1])
+            .filter_map(|j| {
+                let (u, count) = columns.iter().fold((0.0, 0usize), |(u, n), &i| {
+                    let (v, c) = self.sums[j * self.n[0] + i];
+                    (u + v[0], n + c)
+                });
+                (count > 0).then(|| {
+                    (self.origin[1] + (j as Real + 0.5) * self.cell, u / count as Real, count as Real)
+                })
+            })
+            .collect()
+    }
+
     fn cell_mean(&self, i: isize, j: isize) -> Option<[Real; 2]> {
         if i < 0 || j < 0 || i as usize >= self.n[0] || j as usize >= self.n[1] {
             return None;
@@ -289,6 +310,53 @@ impl Paths {
     }
 }
 
+/// How many of `layers` (from the bed up, as [`MeanField::layers`] gives them) hold fluid
+/// throughout: those up to the first above mid-depth whose samples fall under 98% of the
+/// median layer's, which the free surface cuts. Above it the mean sees fluid only where the
+/// surface is high, under the crests, where a steady wave's own motion slows the stream, so
+/// those layers would bias the current the waves ride on low.
+pub fn full_layers(layers: &[(Real, Real, Real)]) -> usize {
+    let mut counts: Vec<Real> = layers.iter().map(|l| l.2).collect();
+    counts.sort_by(Real::total_cmp);
+    let Some(&median) = counts.get(counts.len() / 2) else { return 0 };
+    (layers.len() / 2..layers.len()).find(|&j| layers[j].2 < 0.98 * median).unwrap_or(layers.len())
+}
+
+/// The current that a wave of wave number `k` (1/m) rides on in a stream whose speed varies
+/// with depth: U_e(k) = 2k int u(z) exp(2k z) dz over the depth below the surface (Stewart &
+/// Joy 1974, weak shear, deep water), from `layers` (vertical coordinate, u, weight) as
+/// [`MeanField::layers`] gives them. The weights stand for the fluid each layer holds and the
+/// sum is normalised by the summed weights, so the surface's height need not be known: a
+/// partly filled top layer counts for what it holds. NaN without layers.
+pub fn effective_current(layers: &[(Real, Real, Real)], k: Real) -> Real {
+    let top = layers.iter().map(|l| l.0).fold(Real::NEG_INFINITY, Real::max);
+    let (sum_u, sum_w) = layers.iter().fold((0.0, 0.0), |(su, sw), &(z, u, w)| {
+        let weight = w * (2.0 * k * (z - top)).exp();
+        (su + weight * u, sw + weight)
+    });
+    sum_u / sum_w
+}
+
+/// The wave that stands still in the stream of `layers` (see [`effective_current`]):
+/// its phase speed equals the current it feels, U_e(k)^2 = (g / k) (1 + (k a)^2), with Stokes'
+/// (1847) deep-water phase speed to third order in the amplitude `amplitude` (m; 0 for
+/// linear theory). Steeper waves run faster and so stand still at a shorter length. Returns
+/// (k in 1/m, U_e(k) in m/s); NaN without layers.
+pub fn stationary_wave(layers: &[(Real, Real, Real)], g: Real, amplitude: Real) -> (Real, Real) {
+    let top = layers.iter().max_by(|a, b| a.0.total_cmp(&b.0)).map_or(Real::NAN, |l| l.1);
+    let mut k = wave_number(top, g);
+    for _ in 0..100 {
+        let u = effective_current(layers, k);
+        let next = wave_number(u, g) * (1.0 + (k * amplitude).powi(2));
+        let done = (next - k).abs() <= 1e-13 * k;
+        k = next;
+        if done || !k.is_finite() {
+            break;
+        }
+    }
+    (k, effective_current(layers, k))
+}
+
 /// Linear deep-water wave number of steady waves at speed `u` (m/s), 1/m.
 pub fn wave_number(u: Real, g: Real) -> Real {
     g / (u * u)
@@ -365,6 +433,12 @@ mod tests {
             }
         }
         field.add(&uniform);
+        // Ten rows of cells, each with 2 x 2 particles per cell; columns 0.2-0.6 hold four.
+        let rows = field.layers(0.2, 0.6);
+        assert_eq!(rows.len(), 10);
+        assert!(rows.iter().enumerate().all(|(j, &(z, u, n))| {
+            (z - (j as Real + 0.5) * 0.1).abs() < 1e-12 && (u - 1.0).abs() < 1e-12 && n == 16.0
+        }));
         // A uniform stream: straight streamlines along (1, 0.5), ending where the fluid ends.
         let line = field.streamline([0.1, 0.1], 0.02, 1000);
         assert!(line.len() > 20 && line.len() < 1000);
@@ -382,6 +456,49 @@ mod tests {
             sph_core::Vector::<2>::new(0.0, 1.0),
         ];
         assert!((polygon_area(&square) - 2.0).abs() < 1e-12);
+    }
+
+    /// u(z) = U0 + s exp(q (z - z_top)) over a depth D under z_top: U_e = U0 + s 2k / (2k + q)
+    /// in deep water, and with the bed's cut-off (1 - exp(-(2k + q) D)) / (1 - exp(-2k D)).
+    #[test]
+    fn the_effective_current_weighs_the_stream_near_the_surface() {
+        let (u0, s, q, dz, top) = (0.8, 0.05, 20.0, 1e-4, 0.436);
+        let layers: Vec<(Real, Real, Real)> = (0..4360)
+            .map(|j| {
+                let z = (j as Real + 0.5) * dz;
+                (z, u0 + s * (q * (z - top)).exp(), 1.0)
+            })
+            .collect();
+        for k in [5.0, 15.3, 40.0] {
+            let cut = (1.0 - (-(2.0 * k + q) * top).exp()) / (1.0 - (-2.0 * k * top).exp());
+            let exact = u0 + s * 2.0 * k / (2.0 * k + q) * cut;
+            let got = effective_current(&layers, k);
+            assert!((got - exact).abs() < 2e-5, "k = {k}: {got} vs {exact}");
+        }
+        // A uniform stream: the linear wave, and Stokes' shorter steep wave, stand still.
+        let uniform: Vec<_> = layers.iter().map(|&(z, _, w)| (z, 0.8, w)).collect();
+        let (k, u) = stationary_wave(&uniform, 9.81, 0.0);
+        assert!((k - wave_number(0.8, 9.81)).abs() < 1e-9 && (u - 0.8).abs() < 1e-12);
+        let a = 0.011;
+        let (ks, _) = stationary_wave(&uniform, 9.81, a);
+        assert!((0.8 * 0.8 - 9.81 / ks * (1.0 + (ks * a).powi(2))).abs() < 1e-12, "{ks}");
+        assert!(ks > k * 1.02 && ks < k * 1.04, "{ks} vs {k}");
+        // The sheared stream stands its wave where its phase speed is the current it feels.
+        let (k2, u2) = stationary_wave(&layers, 9.81, 0.0);
+        assert!((u2 - (u0 + s * 2.0 * k2 / (2.0 * k2 + q))).abs() < 2e-5, "deep water at k = {k2}");
+        assert!((k2 - 9.81 / (u2 * u2)).abs() < 1e-9 * k2);
+        // A layer weighs what it holds: one that holds nothing changes nothing.
+        let mut with_empty = uniform.clone();
+        with_empty.push((0.5, 3.0, 0.0));
+        assert!((effective_current(&with_empty, 15.0) - 0.8).abs() < 1e-12);
+        assert!(effective_current(&[], 15.0).is_nan());
+        // The layers the surface cuts (fewer samples) are not full; those under them are.
+        let mut cut = uniform.clone();
+        cut.truncate(100);
+        cut.extend([(0.01, 0.8, 0.5), (0.0101, 0.6, 0.1)]);
+        assert_eq!(full_layers(&cut), 100);
+        assert_eq!(full_layers(&uniform), uniform.len());
+        assert_eq!(full_layers(&[]), 0);
     }
 
     #[test]

@@ -115,7 +115,8 @@ enum Command {
         reuse: bool,
     },
     /// Analyse the wave train of a finished wave-train run again over a time window, from its
-    /// VTK snapshots and forces.csv: writes free_surface.csv, free_surface.png and waves.csv.
+    /// VTK snapshots and forces.csv: writes free_surface.csv, free_surface.png, waves.csv,
+    /// and current.csv and current.png (the mean current under the train).
     Waves {
         /// The case file the run used.
         case: PathBuf,
@@ -212,8 +213,22 @@ fn waves(
         "lift {:.3} N/m (C_l {:.4}), drag {:.3} N/m; circulation {:.5} m^2/s; linear amplitude {:.5} m (point vortex at {:.3} m), {:.5} m (thin-airfoil load)",
         w.lift, w.lift_coefficient, w.drag, w.circulation, w.amplitude_point_vortex, w.depth, w.amplitude_thin_airfoil
     );
+    say!("{}", current_line(&w));
     say!("written to {}", out.display());
     Ok(())
+}
+
+/// The current under a wave train and the wavelength that stands still in it, beside the
+/// measured one.
+fn current_line(w: &sph_cases::run::WaveReport) -> String {
+    format!(
+        "current under the train {:.4} m/s ({:+.2}% on the flow speed): a wave of the train's \
+         amplitude stands still in it at {:.4} m; measured {:+.2}% from that",
+        w.current,
+        100.0 * (w.current / w.flow_speed - 1.0),
+        w.wavelength_in_current,
+        100.0 * (w.train.wavelength / w.wavelength_in_current - 1.0)
+    )
 }
 
 fn gaps(
@@ -396,6 +411,7 @@ fn main() -> ExitCode {
                             w.depth,
                             w.amplitude_thin_airfoil
                         );
+                        say!("{}", current_line(w));
                     }
                     say!("throughput: {:.3e} particle-steps/s", r.throughput);
                     ExitCode::SUCCESS

@@ -61,6 +61,8 @@ pub struct WaveReport {
     pub elevation: Vec<(Real, Real)>,
     /// The waves found in it.
     pub train: hydrofoil::WaveTrain,
+    /// The flow speed U (the case's force_coefficients.speed), m/s.
+    pub flow_speed: Real,
     /// Linear wavelength 2 pi U^2 / g, m.
     pub wavelength_linear: Real,
     /// Mean drag and lift on body 0 over the steady part, N/m; the lift is the vertical load
@@ -78,6 +80,26 @@ pub struct WaveReport {
     pub amplitude_point_vortex: Real,
     /// See `amplitude_point_vortex`.
     pub amplitude_thin_airfoil: Real,
+    /// The current the waves ride on: the time-averaged horizontal velocity between the
+    /// train's first and last zero crossings, in the layers under the troughs
+    /// ([`hydrofoil::full_layers`]), weighted over depth as a wave of the train's length feels
+    /// it ([`hydrofoil::effective_current`]), m/s. Faster than the flow speed
+    /// where the body's wake, slower than the stream, pushes the rest of the depth faster.
+    /// NaN without a mean velocity field or a wave train.
+    pub current: Real,
+    /// The length of the wave that stands still in that stream with the train's mean
+    /// amplitude (linear theory with Stokes' correction, [`hydrofoil::stationary_wave`]), m:
+    /// what theory predicts for the train that was measured. NaN as for `current`.
+    pub wavelength_in_current: Real,
+}
+
+/// The time-averaged velocity field a WaveTrain case collects over its steady part: the
+/// wave-analysis x range, from the bed to a quarter of the depth above the level, cells of
+/// 2 dp. The run and the re-analysis of its snapshots use the same one.
+pub(crate) fn wave_field(case: &Case, level: Real, x_range: (Real, Real)) -> hydrofoil::MeanField {
+    let floor = case.geometry.tank_min.last().copied().unwrap_or(0.0);
+    let top = level + 0.25 * (level - floor);
+    hydrofoil::MeanField::new([x_range.0, floor], [x_range.1, top], 2.0 * case.dp)
 }
 
 /// Reads, validates and runs a case file.
@@ -242,15 +264,10 @@ fn run_dim<const D: usize>(case: &Case, case_dir: &Path, opts: &RunOptions) -> R
     let mut steady_load = ([0.0; 2], 0.0);
     let (mut mean_field, mut paths) = match &case.validation {
         Some(Validation::WaveTrain { level, x_range, paths, .. }) => {
-            let floor = case.geometry.tank_min[D - 1];
             let starts: Vec<[Real; 2]> = paths.iter().map(|p| [p[0], p[1]]).collect();
             let mut followed = hydrofoil::Paths::choose(solver.particles(), &starts);
             followed.record(solver.particles(), solver.time());
-            let top = level + 0.25 * (level - floor);
-            (
-                Some(hydrofoil::MeanField::new([x_range.0, floor], [x_range.1, top], 2.0 * case.dp)),
-                Some(followed),
-            )
+            (Some(wave_field(case, *level, *x_range)), Some(followed))
         }
         _ => (None, None),
     };
@@ -404,7 +421,9 @@ fn run_dim<const D: usize>(case: &Case, case_dir: &Path, opts: &RunOptions) -> R
                 None
             };
             let elevation = surface.mean();
-            waves = Some(wave_report(case, &dir, elevation, surface.snapshots(), load, *level, *waves_from)?);
+            let n = surface.snapshots();
+            waves =
+                Some(wave_report(case, &dir, elevation, n, load, mean_field.as_ref(), *level, *waves_from)?);
             if let (Some(field), Some(followed)) = (&mean_field, &paths) {
                 flow_pictures(
                     case,
@@ -434,13 +453,17 @@ fn run_dim<const D: usize>(case: &Case, case_dir: &Path, opts: &RunOptions) -> R
 /// free_surface.csv, free_surface.png and waves.csv of a WaveTrain case, and the report, from
 /// the mean `elevation` (x, eta) of `snapshots` snapshots and the mean load on body 0 over the
 /// same time (horizontal, vertical; N/m, buoyancy included; `None` when the wall model gives
-/// no loads). The run and [`crate::sweep::reanalyse_waves`] both end here.
+/// no loads). With the time-averaged velocity `field` ([`wave_field`]) it also measures the
+/// current under the train and writes its profile to current.csv. The run and
+/// [`crate::sweep::reanalyse_waves`] both end here.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn wave_report(
     case: &Case,
     dir: &Path,
     elevation: Vec<(Real, Real)>,
     snapshots: usize,
     load: Option<[Real; 2]>,
+    field: Option<&hydrofoil::MeanField>,
     level: Real,
     waves_from: Real,
 ) -> Result<WaveReport, CaseError> {
@@ -469,7 +492,49 @@ pub(crate) fn wave_report(
         crate::case::BodyConfig::Cylinder { .. } => 0.0,
     };
     let circulation = lift / (case.rho0 * u);
+    let (current, wavelength_in_current) =
+        match (field, train.zero_crossings.first(), train.zero_crossings.last()) {
+            (Some(field), Some(&x0), Some(&x1)) if x1 > x0 => {
+                let layers = field.layers(x0, x1);
+                let full = hydrofoil::full_layers(&layers);
+                let n = train.heights.len().max(1) as Real;
+                let amplitude = 0.5 * train.heights.iter().sum::<Real>() / n;
+                let (k, current) = hydrofoil::stationary_wave(&layers[..full], g, amplitude);
+                let path = dir.join("current.csv");
+                let mut csv = CsvWriter::create(&path, &["z", "u", "samples", "full"])
+                    .map_err(|e| CaseError::output(&path, e))?;
+                for (j, (z, u, n)) in layers.iter().enumerate() {
+                    let used = if j < full { 1.0 } else { 0.0 };
+                    csv.row(&[*z, *u, *n, used]).map_err(|e| CaseError::output(&path, e))?;
+                }
+                csv.flush().map_err(|e| CaseError::output(&path, e))?;
+                let profile: Vec<(Real, Real)> = layers.iter().map(|l| (l.1, l.0)).collect();
+                let (bottom, top) = (layers.first().map_or(0.0, |l| l.0), layers.last().map_or(0.0, |l| l.0));
+                let path = dir.join("current.png");
+                output::line_plot(
+                    &path,
+                    &format!("Mean current under the wave train, x in [{x0:.2}, {x1:.2}] m"),
+                    "u [m/s]",
+                    "z [m]",
+                    &[
+                        Series::line("time-averaged u", profile.clone()),
+                        Series::markers("layers under the troughs", profile[..full].to_vec()),
+                        Series::line(&format!("flow speed U = {u} m/s"), vec![(u, bottom), (u, top)]),
+                        Series::line(
+                            &format!("current the waves ride on, {current:.4} m/s"),
+                            vec![(current, bottom), (current, top)],
+                        ),
+                    ],
+                )
+                .map_err(|e| CaseError::output(&path, e))?;
+                (current, 2.0 * std::f64::consts::PI / k)
+            }
+            _ => (Real::NAN, Real::NAN),
+        };
     let report = WaveReport {
+        flow_speed: u,
+        current,
+        wavelength_in_current,
         wavelength_linear: lambda,
         drag,
         lift,

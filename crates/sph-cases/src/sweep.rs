@@ -9,9 +9,9 @@
 
 use crate::artefact::{self, BodyGaps};
 use crate::case::{BodyConfig, Case, Validation};
-use crate::hydrofoil::{self, wave_number};
+use crate::hydrofoil::{self, wave_number, MeanField};
 use crate::output::{line_plot, read_pvd, read_reference_csv, read_vtu, CsvWriter, Series};
-use crate::run::{run_case, wave_report, RunOptions, WaveReport};
+use crate::run::{run_case, wave_field, wave_report, RunOptions, WaveReport};
 use crate::CaseError;
 use sph_core::Real;
 use std::fmt::Write as _;
@@ -197,9 +197,10 @@ fn reused_row(case: &Case, h: Real, run_dir: &Path) -> Result<SweepRow, CaseErro
         let elevation: Vec<(Real, Real)> = eta.iter().map(|r| (r[0], r[1])).collect();
         let samples = rows.iter().filter(|r| r[ct] >= steady_from && r[ct] <= case.end_time).count();
         let load = Some(window_load(run_dir, steady_from, case.end_time)?);
+        let (field, n) = snapshot_field(case, run_dir, steady_from, case.end_time)?;
         std::fs::create_dir_all(&out).map_err(|e| CaseError::output(&out, e))?;
-        let w = wave_report(case, &out, elevation, samples, load, level, waves_from)?;
-        (w, "the run's mean surface".to_string())
+        let w = wave_report(case, &out, elevation, samples, load, Some(&field), level, waves_from)?;
+        (w, format!("the run's mean surface; current from {n} snapshots"))
     } else {
         let (w, n) = reanalyse_waves(case, run_dir, steady_from, case.end_time, &out)?;
         (w, format!("{n} snapshots"))
@@ -217,6 +218,8 @@ fn write_sweep(case: &Case, rows: &[SweepRow], fit: (Real, Real), out_dir: &Path
         "submergence",
         "first_height",
         "wavelength",
+        "current",
+        "wavelength_in_current",
         "lift_coefficient",
         "circulation",
         "log_amplitude_per_circulation",
@@ -230,6 +233,8 @@ fn write_sweep(case: &Case, rows: &[SweepRow], fit: (Real, Real), out_dir: &Path
             r.submergence,
             r.first_height(),
             w.train.wavelength,
+            w.current,
+            w.wavelength_in_current,
             w.lift_coefficient,
             w.circulation,
             r.log_amplitude_per_circulation(),
@@ -241,16 +246,18 @@ fn write_sweep(case: &Case, rows: &[SweepRow], fit: (Real, Real), out_dir: &Path
     csv.flush().map_err(|e| CaseError::output(&csv_path, e))?;
 
     let mut md = String::new();
-    let _ = writeln!(md, "| h (m) | first wave height (m) | wavelength (m) | C_l | Gamma (m^2/s) | ln(A/Gamma) | 2 A point vortex (m) | 2 A thin-airfoil (m) | steps | wall-clock s | measured from |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "| h (m) | first wave height (m) | wavelength (m) | current U_e (m/s) | standing wavelength in U_e (m) | C_l | Gamma (m^2/s) | ln(A/Gamma) | 2 A point vortex (m) | 2 A thin-airfoil (m) | steps | wall-clock s | measured from |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in rows {
         let w = &r.waves;
         let _ = writeln!(
             md,
-            "| {:.3} | {:.4} | {:.4} | {:.3} | {:.4} | {:.3} | {:.4} | {:.4} | {} | {} | {} |",
+            "| {:.3} | {:.4} | {:.4} | {:.4} | {:.4} | {:.3} | {:.4} | {:.3} | {:.4} | {:.4} | {} | {} | {} |",
             r.submergence,
             r.first_height(),
             w.train.wavelength,
+            w.current,
+            w.wavelength_in_current,
             w.lift_coefficient,
             w.circulation,
             r.log_amplitude_per_circulation(),
@@ -266,6 +273,13 @@ fn write_sweep(case: &Case, rows: &[SweepRow], fit: (Real, Real), out_dir: &Path
         "\nFitted slope of ln(A/Gamma) against h: {slope:.2} 1/m; linear theory -k0 = -g/U^2 = {:.2} 1/m ({:+.1}%).",
         -k0,
         100.0 * (slope / -k0 - 1.0)
+    );
+    let _ = writeln!(
+        md,
+        "\nU_e: the time-averaged current under each train, weighted over depth as its waves feel it; \
+         the standing wavelength in U_e is linear theory with Stokes' correction for the train's \
+         mean amplitude (2 pi U^2 / g = {:.4} m at the flow speed).",
+        2.0 * std::f64::consts::PI / k0
     );
     let md_path = out_dir.join("sweep.md");
     std::fs::write(&md_path, md).map_err(|e| CaseError::output(&md_path, e))?;
@@ -333,9 +347,11 @@ pub fn reanalyse_waves(
     let pvd = run_dir.join("particles.pvd");
     let entries = read_pvd(&pvd).map_err(|e| CaseError::output(&pvd, e))?;
     let mut surface = hydrofoil::ElevationMean::default();
+    let mut field = wave_field(case, level, x_range);
     for (_, path) in entries.iter().filter(|(t, _)| (from..=to).contains(t)) {
         let (_, particles) = read_vtu::<2>(path).map_err(|e| CaseError::output(path, e))?;
         surface.add(&hydrofoil::surface_elevation(&particles, x_range.0, x_range.1, case.dp, level, case.dp));
+        field.add(&particles);
     }
     let times = |e: &[(Real, std::path::PathBuf)]| match (e.first(), e.last()) {
         (Some(a), Some(b)) => format!("snapshots from {} s to {} s", a.0, b.0),
@@ -355,8 +371,38 @@ pub fn reanalyse_waves(
     let load = Some(window_load(run_dir, from, to)?);
     std::fs::create_dir_all(out_dir).map_err(|e| CaseError::output(out_dir, e))?;
     let n = surface.snapshots();
-    let report = wave_report(case, out_dir, surface.mean(), n, load, level, waves_from)?;
+    let report = wave_report(case, out_dir, surface.mean(), n, load, Some(&field), level, waves_from)?;
     Ok((report, n))
+}
+
+/// The time-averaged velocity field ([`wave_field`]) of a finished 2D run's snapshots at times
+/// in [`from`, `to`], and their number.
+fn snapshot_field(
+    case: &Case,
+    run_dir: &Path,
+    from: Real,
+    to: Real,
+) -> Result<(MeanField, usize), CaseError> {
+    let Some(Validation::WaveTrain { level, x_range, .. }) = case.validation else {
+        return Err(CaseError::invalid("validation", "not WaveTrain", "a WaveTrain case to analyse waves"));
+    };
+    let pvd = run_dir.join("particles.pvd");
+    let entries = read_pvd(&pvd).map_err(|e| CaseError::output(&pvd, e))?;
+    let mut field = wave_field(case, level, x_range);
+    let mut n = 0;
+    for (_, path) in entries.iter().filter(|(t, _)| (from..=to).contains(t)) {
+        let (_, particles) = read_vtu::<2>(path).map_err(|e| CaseError::output(path, e))?;
+        field.add(&particles);
+        n += 1;
+    }
+    if n == 0 {
+        return Err(CaseError::invalid(
+            run_dir.display().to_string(),
+            format!("no snapshot in [{from}, {to}] s"),
+            "a run with VTK snapshots over its steady part",
+        ));
+    }
+    Ok((field, n))
 }
 
 /// A CSV file a run wrote (forces.csv, diagnostics.csv): its header and numeric rows, with
@@ -517,8 +563,8 @@ mod tests {
     }
 
     /// A run folder as the solver writes it, made by hand: snapshots whose only fluid is one
-    /// particle per surface bin, at the height that gives `eta(x, t)`, the load rows of
-    /// `forces` (t, fy) and a diagnostics.csv.
+    /// particle per surface bin, at the height that gives `eta(x, t)`, moving at
+    /// [`SYNTHETIC_CURRENT`], the load rows of `forces` (t, fy) and a diagnostics.csv.
     fn synthetic_run(
         case: &Case,
         dir: &Path,
@@ -537,7 +583,7 @@ mod tests {
                 let x = x_range.0 + (b as Real + 0.5) * case.dp;
                 p.push(sph_core::NewParticle {
                     position: sph_core::Vector::<2>::new(x, level + eta(x, t) - 0.5 * case.dp),
-                    velocity: sph_core::Vector::<2>::zeros(),
+                    velocity: sph_core::Vector::<2>::new(SYNTHETIC_CURRENT, 0.0),
                     mass: 0.1,
                     density: 1000.0,
                     pressure: 0.0,
@@ -555,6 +601,19 @@ mod tests {
         }
         std::fs::write(dir.join("forces.csv"), text).unwrap();
         std::fs::write(dir.join("diagnostics.csv"), "t,step\n0,0\n2,1234\n").unwrap();
+    }
+
+    /// The speed of the fluid of [`synthetic_run`], m/s: 2.5% over the case's 0.8 m/s.
+    const SYNTHETIC_CURRENT: Real = 0.82;
+
+    /// The wavelength that stands still at [`SYNTHETIC_CURRENT`] with amplitude `a`:
+    /// U^2 = (g / k) (1 + (k a)^2), solved by fixed-point iteration.
+    fn standing_wavelength(a: Real) -> Real {
+        let mut k: Real = 9.81 / (SYNTHETIC_CURRENT * SYNTHETIC_CURRENT);
+        for _ in 0..50 {
+            k = 9.81 * (1.0 + (k * a).powi(2)) / (SYNTHETIC_CURRENT * SYNTHETIC_CURRENT);
+        }
+        2.0 * std::f64::consts::PI / k
     }
 
     fn wave_case(end_time: Real, steady_from: Real) -> Case {
@@ -604,7 +663,13 @@ mod tests {
         let buoyancy = 1000.0 * 9.81 * 0.0822 * 0.203 * 0.203;
         assert!((w.lift - (70.0 - buoyancy)).abs() < 0.5, "{} against {}", w.lift, 70.0 - buoyancy);
         assert!((w.drag - 5.0).abs() < 1e-12);
-        for f in ["free_surface.csv", "free_surface.png", "waves.csv"] {
+        // The current under the train is the fluid's speed, and the wave that stands still in
+        // it is Stokes' wave of the train's mean amplitude.
+        assert!((w.current - SYNTHETIC_CURRENT).abs() < 1e-12, "{}", w.current);
+        let a = 0.5 * w.train.heights.iter().sum::<Real>() / w.train.heights.len() as Real;
+        assert!((w.wavelength_in_current / standing_wavelength(a) - 1.0).abs() < 1e-9);
+        assert!(w.wavelength_in_current < 2.0 * std::f64::consts::PI * 0.82 * 0.82 / 9.81);
+        for f in ["free_surface.csv", "free_surface.png", "waves.csv", "current.csv", "current.png"] {
             assert!(out.join(f).exists(), "{f}");
         }
         // A window with no snapshot, and one that ends before it starts, are refused.
@@ -645,7 +710,8 @@ mod tests {
         }
         std::fs::write(dir.join("free_surface.csv"), text).unwrap();
         let (rows, _) = run_sweep(&case, Path::new("."), &[0.21, 0.31], &out, false, true).unwrap();
-        assert_eq!(rows[0].source, "the run's mean surface");
+        assert_eq!(rows[0].source, "the run's mean surface; current from 3 snapshots");
+        assert!(rows.iter().all(|r| (r.waves.current - SYNTHETIC_CURRENT).abs() < 1e-12));
         assert!((rows[0].first_height() / 0.02 - 1.0).abs() < 0.05, "{}", rows[0].first_height());
         assert_eq!(rows[1].source, "3 snapshots");
         let other = at_submergence(&case, 0.25).unwrap();
