@@ -314,7 +314,9 @@ impl Paths {
 /// throughout: those up to the first above mid-depth whose samples fall under 98% of the
 /// median layer's, which the free surface cuts. Above it the mean sees fluid only where the
 /// surface is high, under the crests, where a steady wave's own motion slows the stream, so
-/// those layers would bias the current the waves ride on low.
+/// those layers would bias the current the waves ride on low. The 2% margin takes the
+/// sampling noise and the weak compressibility's stratification (the density, and so the
+/// particle count per layer, changes by about 1% over the depth at c0 = 10 sqrt(g d)).
 pub fn full_layers(layers: &[(Real, Real, Real)]) -> usize {
     let mut counts: Vec<Real> = layers.iter().map(|l| l.2).collect();
     counts.sort_by(Real::total_cmp);
@@ -326,8 +328,10 @@ pub fn full_layers(layers: &[(Real, Real, Real)]) -> usize {
 /// with depth: U_e(k) = 2k int u(z) exp(2k z) dz over the depth below the surface (Stewart &
 /// Joy 1974, weak shear, deep water), from `layers` (vertical coordinate, u, weight) as
 /// [`MeanField::layers`] gives them. The weights stand for the fluid each layer holds and the
-/// sum is normalised by the summed weights, so the surface's height need not be known: a
-/// partly filled top layer counts for what it holds. NaN without layers.
+/// sum is normalised by the summed weights, so the integral ends at the top layer given: pass
+/// the layers under the troughs ([`full_layers`]), and the band between the top one and the
+/// surface counts as if it moved with the layers below (a small error where, as here, the
+/// current hardly changes over the top layers). NaN without layers.
 pub fn effective_current(layers: &[(Real, Real, Real)], k: Real) -> Real {
     let top = layers.iter().map(|l| l.0).fold(Real::NEG_INFINITY, Real::max);
     let (sum_u, sum_w) = layers.iter().fold((0.0, 0.0), |(su, sw), &(z, u, w)| {
@@ -341,20 +345,23 @@ pub fn effective_current(layers: &[(Real, Real, Real)], k: Real) -> Real {
 /// its phase speed equals the current it feels, U_e(k)^2 = (g / k) (1 + (k a)^2), with Stokes'
 /// (1847) deep-water phase speed to third order in the amplitude `amplitude` (m; 0 for
 /// linear theory). Steeper waves run faster and so stand still at a shorter length. Returns
-/// (k in 1/m, U_e(k) in m/s); NaN without layers.
+/// (k in 1/m, U_e(k) in m/s); NaN without layers or if the fixed-point iteration (which
+/// contracts at a rate of about 2 (k a)^2) does not converge.
 pub fn stationary_wave(layers: &[(Real, Real, Real)], g: Real, amplitude: Real) -> (Real, Real) {
     let top = layers.iter().max_by(|a, b| a.0.total_cmp(&b.0)).map_or(Real::NAN, |l| l.1);
     let mut k = wave_number(top, g);
-    for _ in 0..100 {
+    for _ in 0..200 {
         let u = effective_current(layers, k);
         let next = wave_number(u, g) * (1.0 + (k * amplitude).powi(2));
-        let done = (next - k).abs() <= 1e-13 * k;
-        k = next;
-        if done || !k.is_finite() {
+        if !next.is_finite() {
             break;
         }
+        if (next - k).abs() <= 1e-13 * k {
+            return (next, effective_current(layers, next));
+        }
+        k = next;
     }
-    (k, effective_current(layers, k))
+    (Real::NAN, Real::NAN)
 }
 
 /// Linear deep-water wave number of steady waves at speed `u` (m/s), 1/m.
@@ -492,6 +499,9 @@ mod tests {
         with_empty.push((0.5, 3.0, 0.0));
         assert!((effective_current(&with_empty, 15.0) - 0.8).abs() < 1e-12);
         assert!(effective_current(&[], 15.0).is_nan());
+        assert!(stationary_wave(&[], 9.81, 0.0).0.is_nan());
+        // k = k0 (1 + (k a)^2) has no root for k0 a > 1/2: no steady wave, NaN.
+        assert!(stationary_wave(&uniform, 9.81, 1.0).0.is_nan());
         // The layers the surface cuts (fewer samples) are not full; those under them are.
         let mut cut = uniform.clone();
         cut.truncate(100);

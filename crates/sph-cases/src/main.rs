@@ -221,6 +221,9 @@ fn waves(
 /// The current under a wave train and the wavelength that stands still in it, beside the
 /// measured one.
 fn current_line(w: &sph_cases::run::WaveReport) -> String {
+    if !(w.current.is_finite() && w.wavelength_in_current.is_finite()) {
+        return "current under the train: not measured (no wave train, or no velocity field)".to_string();
+    }
     format!(
         "current under the train {:.4} m/s ({:+.2}% on the flow speed): a wave of the train's \
          amplitude stands still in it at {:.4} m; measured {:+.2}% from that",

@@ -80,8 +80,9 @@ pub struct WaveReport {
     pub amplitude_point_vortex: Real,
     /// See `amplitude_point_vortex`.
     pub amplitude_thin_airfoil: Real,
-    /// The current the waves ride on: the time-averaged horizontal velocity between the
-    /// train's first and last zero crossings, in the layers under the troughs
+    /// The current the waves ride on: the time-averaged horizontal velocity over the train's
+    /// whole wavelengths (from its first zero crossing to the last that ends a wavelength), in
+    /// the layers under the troughs
     /// ([`hydrofoil::full_layers`]), weighted over depth as a wave of the train's length feels
     /// it ([`hydrofoil::effective_current`]), m/s. Faster than the flow speed
     /// where the body's wake, slower than the stream, pushes the rest of the depth faster.
@@ -492,45 +493,48 @@ pub(crate) fn wave_report(
         crate::case::BodyConfig::Cylinder { .. } => 0.0,
     };
     let circulation = lift / (case.rho0 * u);
-    let (current, wavelength_in_current) =
-        match (field, train.zero_crossings.first(), train.zero_crossings.last()) {
-            (Some(field), Some(&x0), Some(&x1)) if x1 > x0 => {
-                let layers = field.layers(x0, x1);
-                let full = hydrofoil::full_layers(&layers);
-                let n = train.heights.len().max(1) as Real;
-                let amplitude = 0.5 * train.heights.iter().sum::<Real>() / n;
-                let (k, current) = hydrofoil::stationary_wave(&layers[..full], g, amplitude);
-                let path = dir.join("current.csv");
-                let mut csv = CsvWriter::create(&path, &["z", "u", "samples", "full"])
-                    .map_err(|e| CaseError::output(&path, e))?;
-                for (j, (z, u, n)) in layers.iter().enumerate() {
-                    let used = if j < full { 1.0 } else { 0.0 };
-                    csv.row(&[*z, *u, *n, used]).map_err(|e| CaseError::output(&path, e))?;
-                }
-                csv.flush().map_err(|e| CaseError::output(&path, e))?;
-                let profile: Vec<(Real, Real)> = layers.iter().map(|l| (l.1, l.0)).collect();
-                let (bottom, top) = (layers.first().map_or(0.0, |l| l.0), layers.last().map_or(0.0, |l| l.0));
-                let path = dir.join("current.png");
-                output::line_plot(
-                    &path,
-                    &format!("Mean current under the wave train, x in [{x0:.2}, {x1:.2}] m"),
-                    "u [m/s]",
-                    "z [m]",
-                    &[
-                        Series::line("time-averaged u", profile.clone()),
-                        Series::markers("layers under the troughs", profile[..full].to_vec()),
-                        Series::line(&format!("flow speed U = {u} m/s"), vec![(u, bottom), (u, top)]),
-                        Series::line(
-                            &format!("current the waves ride on, {current:.4} m/s"),
-                            vec![(current, bottom), (current, top)],
-                        ),
-                    ],
-                )
+    // The window spans whole wavelengths (an even number of half waves), so the waves' own
+    // first-order orbital velocity averages out of the mean current.
+    let crossings = &train.zero_crossings;
+    let whole = crossings.len().saturating_sub(1) / 2 * 2;
+    let (current, wavelength_in_current) = match (field, crossings.first(), crossings.get(whole)) {
+        (Some(field), Some(&x0), Some(&x1)) if x1 > x0 => {
+            let layers = field.layers(x0, x1);
+            let full = hydrofoil::full_layers(&layers);
+            let n = train.heights.len().max(1) as Real;
+            let amplitude = 0.5 * train.heights.iter().sum::<Real>() / n;
+            let (k, current) = hydrofoil::stationary_wave(&layers[..full], g, amplitude);
+            let path = dir.join("current.csv");
+            let mut csv = CsvWriter::create(&path, &["z", "u", "samples", "full"])
                 .map_err(|e| CaseError::output(&path, e))?;
-                (current, 2.0 * std::f64::consts::PI / k)
+            for (j, (z, u, n)) in layers.iter().enumerate() {
+                let used = if j < full { 1.0 } else { 0.0 };
+                csv.row(&[*z, *u, *n, used]).map_err(|e| CaseError::output(&path, e))?;
             }
-            _ => (Real::NAN, Real::NAN),
-        };
+            csv.flush().map_err(|e| CaseError::output(&path, e))?;
+            let profile: Vec<(Real, Real)> = layers.iter().map(|l| (l.1, l.0)).collect();
+            let (bottom, top) = (layers.first().map_or(0.0, |l| l.0), layers.last().map_or(0.0, |l| l.0));
+            let path = dir.join("current.png");
+            output::line_plot(
+                &path,
+                &format!("Mean current under the wave train, x in [{x0:.2}, {x1:.2}] m"),
+                "u [m/s]",
+                "z [m]",
+                &[
+                    Series::line("time-averaged u", profile.clone()),
+                    Series::markers("layers under the troughs", profile[..full].to_vec()),
+                    Series::line(&format!("flow speed U = {u} m/s"), vec![(u, bottom), (u, top)]),
+                    Series::line(
+                        &format!("current the waves ride on, {current:.4} m/s"),
+                        vec![(current, bottom), (current, top)],
+                    ),
+                ],
+            )
+            .map_err(|e| CaseError::output(&path, e))?;
+            (current, 2.0 * std::f64::consts::PI / k)
+        }
+        _ => (Real::NAN, Real::NAN),
+    };
     let report = WaveReport {
         flow_speed: u,
         current,

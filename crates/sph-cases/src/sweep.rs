@@ -664,7 +664,8 @@ mod tests {
         assert!((w.lift - (70.0 - buoyancy)).abs() < 0.5, "{} against {}", w.lift, 70.0 - buoyancy);
         assert!((w.drag - 5.0).abs() < 1e-12);
         // The current under the train is the fluid's speed, and the wave that stands still in
-        // it is Stokes' wave of the train's mean amplitude.
+        // it is Stokes' wave of the train's mean amplitude. (The fluid is uniform, so this
+        // checks the plumbing; the weighting is tested in hydrofoil.rs.)
         assert!((w.current - SYNTHETIC_CURRENT).abs() < 1e-12, "{}", w.current);
         let a = 0.5 * w.train.heights.iter().sum::<Real>() / w.train.heights.len() as Real;
         assert!((w.wavelength_in_current / standing_wavelength(a) - 1.0).abs() < 1e-9);
