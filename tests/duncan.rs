@@ -61,7 +61,7 @@ fn a_coarse_hydrofoil_makes_waves_of_the_linear_wavelength_and_lifts() {
     // The foil's wake slows the stream at its depth, so the layers over it run faster than U
     // (mass is conserved between inlet and outlet), and the waves stand still in that faster
     // current: their length is closer to the standing wavelength in it than to the linear
-    // one (measured: +2.1% against +6.1% at this resolution).
+    // one (measured: +1.9% against +6.1% at this resolution).
     assert!(w.current > 0.8 && w.current < 0.84, "current under the train {} m/s", w.current);
     let error_in_current = (w.train.wavelength / w.wavelength_in_current - 1.0).abs();
     assert!(
