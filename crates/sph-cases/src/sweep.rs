@@ -9,11 +9,11 @@
 
 use crate::artefact::{self, BodyGaps};
 use crate::case::{BodyConfig, Case, Validation};
-use crate::hydrofoil::{self, wave_number, MeanField};
+use crate::hydrofoil::{self, wave_number};
 use crate::output::{line_plot, read_pvd, read_reference_csv, read_vtu, CsvWriter, Series};
 use crate::run::{run_case, wave_field, wave_report, RunOptions, WaveReport};
 use crate::CaseError;
-use sph_core::Real;
+use sph_core::{ParticleSet, Real};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -159,7 +159,7 @@ pub fn run_sweep(
 /// the row says. Steps come from the last row of its diagnostics.csv; the wall-clock time is
 /// unknown (NaN).
 fn reused_row(case: &Case, h: Real, run_dir: &Path) -> Result<SweepRow, CaseError> {
-    let Some(Validation::WaveTrain { level, steady_from, waves_from, .. }) = case.validation else {
+    let Some(Validation::WaveTrain { level, steady_from, waves_from, x_range, .. }) = case.validation else {
         return Err(CaseError::invalid(
             "validation",
             "not WaveTrain",
@@ -197,7 +197,18 @@ fn reused_row(case: &Case, h: Real, run_dir: &Path) -> Result<SweepRow, CaseErro
         let elevation: Vec<(Real, Real)> = eta.iter().map(|r| (r[0], r[1])).collect();
         let samples = rows.iter().filter(|r| r[ct] >= steady_from && r[ct] <= case.end_time).count();
         let load = Some(window_load(run_dir, steady_from, case.end_time)?);
-        let (field, n) = snapshot_field(case, run_dir, steady_from, case.end_time)?;
+        let mut field = wave_field(case, level, x_range);
+        let (n, _) = visit_snapshots(run_dir, steady_from, case.end_time, |particles| {
+            field.add(particles);
+            Ok(())
+        })?;
+        if n == 0 {
+            return Err(CaseError::invalid(
+                &folder,
+                format!("no snapshot in [{steady_from}, {}] s", case.end_time),
+                "a run with VTK snapshots over its steady part",
+            ));
+        }
         std::fs::create_dir_all(&out).map_err(|e| CaseError::output(&out, e))?;
         let w = wave_report(case, &out, elevation, samples, load, Some(&field), level, waves_from)?;
         (w, format!("the run's mean surface; current from {n} snapshots"))
@@ -344,27 +355,24 @@ pub fn reanalyse_waves(
     if !(from.is_finite() && to.is_finite() && to > from) {
         return Err(CaseError::invalid("--to", to, format!("a time after --from = {from} s")));
     }
-    let pvd = run_dir.join("particles.pvd");
-    let entries = read_pvd(&pvd).map_err(|e| CaseError::output(&pvd, e))?;
     let mut surface = hydrofoil::ElevationMean::default();
     let mut field = wave_field(case, level, x_range);
-    for (_, path) in entries.iter().filter(|(t, _)| (from..=to).contains(t)) {
-        let (_, particles) = read_vtu::<2>(path).map_err(|e| CaseError::output(path, e))?;
-        surface.add(&hydrofoil::surface_elevation(&particles, x_range.0, x_range.1, case.dp, level, case.dp));
-        field.add(&particles);
-    }
-    let times = |e: &[(Real, std::path::PathBuf)]| match (e.first(), e.last()) {
-        (Some(a), Some(b)) => format!("snapshots from {} s to {} s", a.0, b.0),
-        _ => "no snapshots".to_string(),
-    };
-    if surface.snapshots() == 0 {
+    let (n, times) = visit_snapshots(run_dir, from, to, |particles| {
+        surface.add(&hydrofoil::surface_elevation(particles, x_range.0, x_range.1, case.dp, level, case.dp));
+        field.add(particles);
+        Ok(())
+    })?;
+    if n == 0 {
+        let held = match (times.first(), times.last()) {
+            (Some(a), Some(b)) => format!("snapshots from {a} s to {b} s"),
+            _ => "no snapshots".to_string(),
+        };
         return Err(CaseError::invalid(
             "--from",
             from,
             format!(
-                "a window [--from, --to] that holds a snapshot ({} has {})",
-                pvd.display(),
-                times(&entries)
+                "a window [--from, --to] that holds a snapshot ({} has {held})",
+                run_dir.join("particles.pvd").display()
             ),
         ));
     }
@@ -375,34 +383,25 @@ pub fn reanalyse_waves(
     Ok((report, n))
 }
 
-/// The time-averaged velocity field ([`wave_field`]) of a finished 2D run's snapshots at times
-/// in [`from`, `to`], and their number.
-fn snapshot_field(
-    case: &Case,
+/// Calls `visit` with the particles of each VTK snapshot of a finished 2D run (its
+/// particles.pvd) at times in [`from`, `to`] (s; `to` may be infinite), in order. Returns how
+/// many it visited and the times of all the run's snapshots, for the caller's message when the
+/// window holds none.
+fn visit_snapshots(
     run_dir: &Path,
     from: Real,
     to: Real,
-) -> Result<(MeanField, usize), CaseError> {
-    let Some(Validation::WaveTrain { level, x_range, .. }) = case.validation else {
-        return Err(CaseError::invalid("validation", "not WaveTrain", "a WaveTrain case to analyse waves"));
-    };
+    mut visit: impl FnMut(&ParticleSet<2>) -> Result<(), CaseError>,
+) -> Result<(usize, Vec<Real>), CaseError> {
     let pvd = run_dir.join("particles.pvd");
     let entries = read_pvd(&pvd).map_err(|e| CaseError::output(&pvd, e))?;
-    let mut field = wave_field(case, level, x_range);
     let mut n = 0;
     for (_, path) in entries.iter().filter(|(t, _)| (from..=to).contains(t)) {
         let (_, particles) = read_vtu::<2>(path).map_err(|e| CaseError::output(path, e))?;
-        field.add(&particles);
+        visit(&particles)?;
         n += 1;
     }
-    if n == 0 {
-        return Err(CaseError::invalid(
-            run_dir.display().to_string(),
-            format!("no snapshot in [{from}, {to}] s"),
-            "a run with VTK snapshots over its steady part",
-        ));
-    }
-    Ok((field, n))
+    Ok((n, entries.into_iter().map(|(t, _)| t).collect()))
 }
 
 /// A CSV file a run wrote (forces.csv, diagnostics.csv): its header and numeric rows, with
@@ -462,15 +461,12 @@ pub fn gaps_of_run(
     from: Real,
     to: Real,
 ) -> Result<(BodyGaps, usize), CaseError> {
-    let pvd = run_dir.join("particles.pvd");
-    let entries = read_pvd(&pvd).map_err(|e| CaseError::output(&pvd, e))?;
     let mut measures = Vec::new();
-    for (_, path) in entries.iter().filter(|(t, _)| *t >= from && *t <= to) {
-        let (_, particles) = read_vtu::<2>(path).map_err(|e| CaseError::output(path, e))?;
-        measures.push(artefact::measure_bodies(case, &particles)?);
-    }
-    let n = measures.len();
-    let last = entries.last().map_or(Real::NAN, |e| e.0);
+    let (n, times) = visit_snapshots(run_dir, from, to, |particles| {
+        measures.push(artefact::measure_bodies(case, particles)?);
+        Ok(())
+    })?;
+    let last = times.last().copied().unwrap_or(Real::NAN);
     let gaps = BodyGaps::average(&measures).ok_or_else(|| {
         CaseError::invalid(
             "--from",
