@@ -1,23 +1,170 @@
-//! Water-level gauges.
+//! Water-level gauges, measured as the common SPH codes do: the height at which the
+//! kernel-interpolated fluid fraction along the vertical through the gauge falls below one
+//! half, scanning from the floor up.
+//!
+//! The fluid fraction at a point x is phi(x) = sum_j V_j W(|x - x_j|, h_j), V_j = m_j / rho_j,
+//! over the fluid particles (buffer particles of open boundaries count as fluid). Inside the
+//! water phi is the lattice sum of the kernel, 1 to a fraction of a percent; at a flat free
+//! surface exactly half the support holds water, so phi = 1/2 there; in air it is 0. The scan
+//! starts dp/2 above the floor (where the floor cuts less than half of the support away, so a
+//! column of water reads above 1/2) and climbs in steps of `step`; the level is where phi
+//! first falls below 1/2, interpolated linearly between the two points around the crossing.
+//! Water above that, a jet or spray that has left the column, does not count: a gauge sees
+//! the column under it, as a wave probe in a tank does. With no water at the first point the
+//! level is 0.
 
 use sph_core::{ParticleKind, ParticleSet, Real};
+use sph_kernels::Kernel;
 
-/// Water height above `floor` (m) at horizontal position `at` (D - 1 components): the top of
-/// the highest fluid particle within dp horizontally, plus dp/2; 0 where there is no fluid.
-pub fn water_height<const D: usize>(p: &ParticleSet<D>, at: &[Real], floor: Real, dp: Real) -> Real {
-    let mut top = Real::NEG_INFINITY;
-    for (x, &k) in p.positions().iter().zip(p.kinds()) {
-        if k != ParticleKind::Fluid {
-            continue;
-        }
-        let d2: Real = (0..D - 1).map(|c| (x[c] - at[c]).powi(2)).sum();
-        if d2 <= dp * dp {
-            top = top.max(x[D - 1]);
-        }
+/// Where and how finely a gauge looks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gauge<'a> {
+    /// Horizontal position (D - 1 components: x in 2D, x and y in 3D), m.
+    pub at: &'a [Real],
+    /// Height of the floor under the gauge, m.
+    pub floor: Real,
+    /// Particle spacing dp, m (the scan starts dp/2 above the floor).
+    pub dp: Real,
+    /// Distance between the points of the scan, m (> 0).
+    pub step: Real,
+}
+
+/// The fluid particles within reach of the vertical through `at`, as (height, horizontal
+/// distance squared, volume, smoothing length), sorted by height.
+fn column<const D: usize, K: Kernel<D>>(p: &ParticleSet<D>, at: &[Real]) -> Vec<(Real, Real, Real, Real)> {
+    let (pos, kind, m, rho, hs) = (p.positions(), p.kinds(), p.masses(), p.densities(), p.smoothing_lengths());
+    let mut out: Vec<(Real, Real, Real, Real)> = (0..p.len())
+        .filter(|&i| kind[i] != ParticleKind::Boundary)
+        .filter_map(|i| {
+            let r2: Real = (0..D - 1).map(|c| (pos[i][c] - at[c]).powi(2)).sum();
+            let reach = K::SUPPORT * hs[i];
+            (r2 < reach * reach).then(|| (pos[i][D - 1], r2, m[i] / rho[i], hs[i]))
+        })
+        .collect();
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    out
+}
+
+/// The fluid fraction at height `z` on the gauge's vertical, from its column (sorted by
+/// height; `h_max` the largest smoothing length in it).
+fn fraction<const D: usize, K: Kernel<D>>(kernel: &K, column: &[(Real, Real, Real, Real)], h_max: Real, z: Real) -> Real {
+    let reach = K::SUPPORT * h_max;
+    let first = column.partition_point(|c| c.0 < z - reach);
+    column[first..]
+        .iter()
+        .take_while(|c| c.0 <= z + reach)
+        .map(|&(zj, r2, v, h)| v * kernel.value((r2 + (z - zj) * (z - zj)).sqrt(), h))
+        .sum()
+}
+
+/// Water level above the floor at a gauge, m: where the fluid fraction along its vertical
+/// first falls below 1/2, scanning up from dp/2 above the floor (see the module docs); 0
+/// where there is no water at the gauge.
+pub fn water_level<const D: usize, K: Kernel<D>>(p: &ParticleSet<D>, kernel: &K, gauge: &Gauge<'_>) -> Real {
+    let column = column::<D, K>(p, gauge.at);
+    let Some(top) = column.last().map(|c| c.0) else { return 0.0 };
+    let h_max = column.iter().map(|c| c.3).fold(0.0, Real::max);
+    let step = gauge.step.max(1e-6 * gauge.dp);
+    let start = gauge.floor + 0.5 * gauge.dp;
+    let (mut z, mut phi) = (start, fraction(kernel, &column, h_max, start));
+    if phi < 0.5 {
+        return 0.0;
     }
-    if top.is_finite() {
-        (top + 0.5 * dp - floor).max(0.0)
-    } else {
-        0.0
+    // Above the highest particle plus the support the fraction is zero, so the scan ends.
+    let end = top + K::SUPPORT * h_max + step;
+    while z < end {
+        let (z1, phi1) = (z + step, fraction(kernel, &column, h_max, z + step));
+        if phi1 < 0.5 {
+            let level = z + step * (phi - 0.5) / (phi - phi1);
+            return level - gauge.floor;
+        }
+        (z, phi) = (z1, phi1);
+    }
+    end - gauge.floor
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sph_core::{NewParticle, Vector};
+    use sph_kernels::{CubicSpline, WendlandC2};
+
+    fn push<const D: usize>(p: &mut ParticleSet<D>, x: Vector<D>, dp: Real, kind: ParticleKind) {
+        let volume = dp.powi(D as i32);
+        p.push(NewParticle {
+            position: x,
+            velocity: Vector::<D>::zeros(),
+            mass: 1000.0 * volume,
+            density: 1000.0,
+            pressure: 0.0,
+            smoothing_length: 1.3 * dp,
+            kind,
+        });
+    }
+
+    /// A lattice of water of depth `depth` over a floor of three wall layers, 2D, 40 dp wide.
+    fn still(depth: Real, dp: Real) -> ParticleSet<2> {
+        let mut p = ParticleSet::<2>::new();
+        let rows = (depth / dp).round() as usize;
+        for i in 0..40 {
+            let x = (i as Real + 0.5) * dp;
+            for j in 0..rows {
+                push(&mut p, Vector::<2>::new(x, (j as Real + 0.5) * dp), dp, ParticleKind::Fluid);
+            }
+            for j in 0..3 {
+                push(&mut p, Vector::<2>::new(x, -(j as Real + 0.5) * dp), dp, ParticleKind::Boundary);
+            }
+        }
+        p
+    }
+
+    /// Still water reads its depth within dp/10, in 2D and 3D and with either kernel (the
+    /// fraction is exactly half the lattice sum at the surface, and the lattice sum is 1 to
+    /// 0.1-1%, which moves the crossing by a few hundredths of dp).
+    #[test]
+    fn still_water_reads_its_depth() {
+        let dp = 0.01;
+        for depth in [0.2, 0.05, 0.02] {
+            let p = still(depth, dp);
+            let g = Gauge { at: &[0.2], floor: 0.0, dp, step: dp / 10.0 };
+            for level in [water_level(&p, &WendlandC2, &g), water_level(&p, &CubicSpline, &g)] {
+                eprintln!("depth {depth} m: level {level:.6} m, {:+.4} dp", (level - depth) / dp);
+                assert!((level - depth).abs() < 0.1 * dp, "depth {depth}: level {level}");
+            }
+        }
+        let mut p3 = ParticleSet::<3>::new();
+        for i in 0..12 {
+            for k in 0..12 {
+                for j in 0..15 {
+                    let x = Vector::<3>::new((i as Real + 0.5) * dp, (k as Real + 0.5) * dp, (j as Real + 0.5) * dp);
+                    push(&mut p3, x, dp, ParticleKind::Fluid);
+                }
+            }
+        }
+        let g = Gauge { at: &[0.06, 0.06], floor: 0.0, dp, step: dp / 10.0 };
+        let level = water_level(&p3, &WendlandC2, &g);
+        eprintln!("3D depth 0.15 m: level {level:.6} m, {:+.4} dp", (level - 0.15) / dp);
+        assert!((level - 0.15).abs() < 0.1 * dp, "3D level {level}");
+    }
+
+    /// A jet detached from the column, above the gauge, is not water height; no water reads 0.
+    #[test]
+    fn a_detached_jet_does_not_count() {
+        let dp = 0.01;
+        let mut p = still(0.1, dp);
+        // A blob 5 dp thick whose bottom is 10 dp above the surface.
+        for i in 15..25 {
+            for j in 0..5 {
+                let x = Vector::<2>::new((i as Real + 0.5) * dp, 0.2 + (j as Real + 0.5) * dp);
+                push(&mut p, x, dp, ParticleKind::Fluid);
+            }
+        }
+        let g = Gauge { at: &[0.2], floor: 0.0, dp, step: dp / 10.0 };
+        let level = water_level(&p, &WendlandC2, &g);
+        assert!((level - 0.1).abs() < 0.1 * dp, "the column is 0.1 m deep, read {level}");
+        // The highest fluid particle within dp, the old measure, would read 0.25 m.
+        let dry = Gauge { at: &[0.9], floor: 0.0, dp, step: dp / 10.0 };
+        assert_eq!(water_level(&p, &WendlandC2, &dry), 0.0);
+        assert_eq!(water_level(&ParticleSet::<2>::new(), &WendlandC2, &g), 0.0);
     }
 }

@@ -2,7 +2,6 @@
 //! closed channel and the drag of a body, each an accumulator that takes a sample of the run
 //! at a time and gives its report at the end.
 
-use crate::gauge::water_height;
 use crate::probes::{mean_fluid_pressure, probe_velocity, strip_velocity};
 use crate::summary::summary;
 use sph_boundary::open::Exchange;
@@ -96,8 +95,9 @@ impl CurrentMeasure {
         }
     }
 
-    /// Takes a sample of the state at `time` (s) with the open-boundary books since the start.
-    pub fn sample(&mut self, p: &ParticleSet<2>, time: Real, books: Exchange) {
+    /// Takes a sample of the state at `time` (s) with the open-boundary books since the start
+    /// and the water level at each station, m (`levels`, in the order of the set-up's).
+    pub fn sample(&mut self, p: &ParticleSet<2>, time: Real, books: Exchange, levels: &[Real]) {
         let s = &self.setup;
         let mass = summary(p).mass;
         self.mass_deviation = self.mass_deviation.max((mass / self.mass_start - 1.0).abs());
@@ -105,8 +105,8 @@ impl CurrentMeasure {
             return;
         }
         self.books_at_start.get_or_insert((time, books));
-        for (sum, x) in self.depth_sums.iter_mut().zip(&s.stations) {
-            *sum += water_height(p, &[*x], s.floor, s.dp);
+        for (sum, level) in self.depth_sums.iter_mut().zip(levels) {
+            *sum += level;
         }
         self.samples += 1;
         self.mass_sum += mass;

@@ -9,6 +9,7 @@
 use crate::artefact::advance;
 use crate::build;
 use crate::case::{BufferVelocityConfig, Case, OpenBoundaryConfig, OpenKind};
+use crate::run::gauge_level;
 use crate::CaseError;
 use sph_analysis::loads::coefficient_scale;
 use sph_analysis::summary::summary;
@@ -64,7 +65,8 @@ pub fn run_current(case: &Case) -> Result<CurrentReport, CaseError> {
     let mut t = case.diagnostics_interval;
     while t <= case.end_time + 1e-12 {
         advance(&mut solver, t)?;
-        measure.sample(solver.particles(), solver.time(), solver.exchanged());
+        let levels: Vec<Real> = case.gauges.iter().map(|g| gauge_level(case, solver.particles(), g)).collect();
+        measure.sample(solver.particles(), solver.time(), solver.exchanged(), &levels);
         t += case.diagnostics_interval;
     }
     measure

@@ -93,17 +93,29 @@ pub fn particles<const D: usize>(
     for block in &geo.fluid {
         let (lo, hi) = (to_vector::<D>(&block.min), to_vector::<D>(&block.max));
         let velocity = block.velocity.as_deref().map_or(Vector::<D>::zeros(), to_vector::<D>);
-        for x in fill_box(&lo, &hi, dp) {
+        // A shaped surface stretches each column of the lattice to reach it (the particles'
+        // volumes follow the stretch), so an amplitude below dp is laid out smoothly.
+        let (floor, flat) = (lo[up], hi[up]);
+        let stretch = |x: &Vector<D>| {
+            let top = flat + block.surface.map_or(0.0, |s| s.offset(x[0], lo[0]));
+            (top, (top - floor) / (flat - floor))
+        };
+        for mut x in fill_box(&lo, &hi, dp) {
+            let (top, scale) = stretch(&x);
+            if block.surface.is_some() {
+                x[up] = floor + (x[up] - floor) * scale;
+            }
             if D == 2 && in_body(&x) {
                 continue;
             }
-            let p = block.pressure + case.rho0 * g * (hi[up] - x[up]);
+            let p = block.pressure + case.rho0 * g * (top - x[up]);
             let rho = eos.density(p);
             set.push(NewParticle {
                 position: x,
                 velocity,
-                // The particle fills its lattice cell at its hydrostatic density: m/rho = dp^D.
-                mass: rho * volume,
+                // The particle fills its lattice cell at its hydrostatic density: m/rho = dp^D
+                // (times the stretch of a shaped surface's column).
+                mass: rho * volume * scale,
                 density: rho,
                 pressure: p,
                 smoothing_length: h,

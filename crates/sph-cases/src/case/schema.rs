@@ -364,6 +364,43 @@ pub struct FluidBlock {
     /// the fluid out of tension in the low-pressure regions (the wake of a body).
     #[serde(default)]
     pub pressure: Real,
+    /// The shape of the block's free surface (default flat, at `max`): each column of the
+    /// lattice is stretched to reach it, and the density is hydrostatic under it.
+    #[serde(default)]
+    pub surface: Option<SurfaceShape>,
+}
+
+/// A free surface that is not flat: the top of a fluid block at each horizontal position.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum SurfaceShape {
+    /// A standing wave along x, the first mode of a tank of length L when the wavelength is 2 L:
+    /// the top at max + amplitude cos(2 pi (x - min_x) / wavelength), m.
+    Cosine {
+        /// Amplitude, m (finite, |amplitude| below half the block's height).
+        amplitude: Real,
+        /// Wavelength, m (> 0).
+        wavelength: Real,
+    },
+}
+
+impl SurfaceShape {
+    /// The height of the surface above the block's `max` at horizontal position `x` (m), for
+    /// a block whose lower corner is at `min_x`, m.
+    pub fn offset(&self, x: Real, min_x: Real) -> Real {
+        match *self {
+            SurfaceShape::Cosine { amplitude, wavelength } => {
+                amplitude * (2.0 * std::f64::consts::PI * (x - min_x) / wavelength).cos()
+            }
+        }
+    }
+
+    /// The largest height of the surface above `max`, m.
+    pub fn crest(&self) -> Real {
+        match *self {
+            SurfaceShape::Cosine { amplitude, .. } => amplitude.abs(),
+        }
+    }
 }
 
 /// Whether a zone lets fluid in or out.
@@ -432,7 +469,9 @@ pub enum BufferVelocityConfig {
     Extrapolated,
 }
 
-/// A water-level gauge.
+/// A water-level gauge: the height of the free surface over a point of the floor, where the
+/// kernel-interpolated fluid fraction along the vertical falls below one half
+/// (`sph_analysis::gauge`).
 #[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Gauge {
@@ -440,6 +479,17 @@ pub struct Gauge {
     pub name: String,
     /// Horizontal position (D - 1 components), m.
     pub position: Vec<Real>,
+    /// Distance between the points of the gauge's scan up its vertical, m (in (0, dp];
+    /// default dp/10). The level is interpolated between points, so it is finer than this.
+    #[serde(default)]
+    pub step: Option<Real>,
+}
+
+impl Gauge {
+    /// The step of the scan, m: as given, or dp/10.
+    pub fn step(&self, dp: Real) -> Real {
+        self.step.unwrap_or(0.1 * dp)
+    }
 }
 
 /// Dam-break front tracking along x.

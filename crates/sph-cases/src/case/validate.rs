@@ -5,7 +5,8 @@
 
 use super::schema::{
     BodyConfig, BoundaryName, BufferVelocityConfig, Case, DiffusionConfig, EosConfig, FluidBlock, Gauge,
-    Geometry, IntegratorConfig, OpenBoundaryConfig, OpenKind, Validation, ViscosityConfig, ZoneDensity,
+    Geometry, IntegratorConfig, OpenBoundaryConfig, OpenKind, SurfaceShape, Validation, ViscosityConfig,
+    ZoneDensity,
 };
 use crate::CaseError;
 use sph_core::Real;
@@ -305,6 +306,24 @@ impl Validate for FluidBlock {
         }
         vector(&format!("{field}.min"), &self.min, d)?;
         vector(&format!("{field}.max"), &self.max, d)?;
+        if let Some(SurfaceShape::Cosine { amplitude, wavelength }) = self.surface {
+            let height = self.max[d - 1] - self.min[d - 1];
+            if !(amplitude.is_finite() && amplitude.abs() < 0.5 * height) {
+                return Err(CaseError::invalid(
+                    format!("{field}.surface.amplitude"),
+                    amplitude,
+                    format!("a finite amplitude below half the block's height, {} m", 0.5 * height),
+                ));
+            }
+            positive(&format!("{field}.surface.wavelength"), wavelength)?;
+            if self.max[d - 1] + amplitude.abs() > g.tank_max[d - 1] + eps {
+                return Err(CaseError::invalid(
+                    format!("{field}.surface.amplitude"),
+                    amplitude,
+                    "crests inside the tank: max + |amplitude| <= geometry.tank_max",
+                ));
+            }
+        }
         for k in 0..d {
             if self.max[k] - self.min[k] < case.dp - eps {
                 return Err(CaseError::invalid(
@@ -514,6 +533,11 @@ impl OpenBoundaryConfig {
 impl Validate for Gauge {
     fn validate(&self, case: &Case, field: &str) -> Result<(), CaseError> {
         vector(&format!("{field}.position"), &self.position, case.dimension - 1)?;
+        if let Some(step) = self.step {
+            if !(step.is_finite() && step > 0.0 && step <= case.dp) {
+                return Err(CaseError::invalid(format!("{field}.step"), step, "a step in (0, dp] (m)"));
+            }
+        }
         if self.name.is_empty() || self.name.contains(',') {
             return Err(CaseError::invalid(
                 format!("{field}.name"),

@@ -14,6 +14,7 @@ mod validation;
 mod wave_train;
 
 pub use observer::{Ending, Findings, Observer};
+pub use outputs::gauge_level;
 pub use wave_train::{wave_field, wave_report};
 
 use crate::build::{self, BuildInfo};

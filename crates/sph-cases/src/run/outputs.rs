@@ -2,10 +2,11 @@
 //! final state.
 
 use super::observer::{Ending, Findings, Observer};
-use crate::case::Case;
+use crate::case::{Case, Gauge, KernelName};
 use crate::CaseError;
-use sph_analysis::gauge::water_height;
-use sph_core::{ParticleKind, Real};
+use sph_analysis::gauge::{self, water_level};
+use sph_core::{ParticleKind, ParticleSet, Real};
+use sph_kernels::{CubicSpline, QuinticSpline, WendlandC2};
 use sph_io::{scatter_field_plot, write_vtu, CsvWriter, PvdSeries};
 use sph_solver::Solver;
 use std::path::{Path, PathBuf};
@@ -43,7 +44,23 @@ impl<const D: usize> Observer<D> for Snapshots {
     }
 }
 
-/// `gauges.csv`: the water height at each gauge of the case, every diagnostics interval.
+/// The water level above the floor at `gauge`, m, with the case's kernel
+/// ([`sph_analysis::gauge::water_level`]).
+pub fn gauge_level<const D: usize>(case: &Case, p: &ParticleSet<D>, gauge: &Gauge) -> Real {
+    let g = gauge::Gauge {
+        at: &gauge.position,
+        floor: case.geometry.tank_min[D - 1],
+        dp: case.dp,
+        step: gauge.step(case.dp),
+    };
+    match case.kernel {
+        KernelName::CubicSpline => water_level(p, &CubicSpline, &g),
+        KernelName::WendlandC2 => water_level(p, &WendlandC2, &g),
+        KernelName::QuinticSpline => water_level(p, &QuinticSpline, &g),
+    }
+}
+
+/// `gauges.csv`: the water level at each gauge of the case, every diagnostics interval.
 pub(super) struct Gauges<'a> {
     case: &'a Case,
     csv: CsvWriter,
@@ -69,11 +86,10 @@ impl<const D: usize> Observer<D> for Gauges<'_> {
     }
 
     fn observe(&mut self, s: &Solver<D>) -> Result<(), CaseError> {
-        let floor = self.case.geometry.tank_min[D - 1];
         self.row.clear();
         self.row.push(s.time());
         for gauge in &self.case.gauges {
-            self.row.push(water_height(s.particles(), &gauge.position, floor, self.case.dp));
+            self.row.push(gauge_level(self.case, s.particles(), gauge));
         }
         Ok(self.csv.row(&self.row)?)
     }
