@@ -137,7 +137,7 @@ fn a_submerged_cylinder_at_rest_feels_its_buoyancy() {
             );
         let case = Case::from_ron(&t).unwrap();
         let (mut solver, _) = sph_cases::build::solver::<2>(&case).unwrap();
-        let (mut impulse, mut span) = ([0.0; 2], 0.0);
+        let (mut impulse, mut parts, mut span) = ([0.0; 2], [0.0; 2], 0.0);
         while solver.time() < case.end_time {
             solver.step().unwrap();
             if solver.time() > 0.3 {
@@ -145,16 +145,23 @@ fn a_submerged_cylinder_at_rest_feels_its_buoyancy() {
                 let dt = solver.last_dt();
                 impulse[0] += load.force[0] * dt;
                 impulse[1] += load.force[1] * dt;
+                parts[0] += load.pressure[1] * dt;
+                parts[1] += load.viscous[1] * dt;
                 span += dt;
             }
         }
         let (fx, fy) = (impulse[0] / span, impulse[1] / span);
+        let (pressure, viscous) = (parts[0] / span, parts[1] / span);
         let buoyancy = 1000.0 * 9.81 * std::f64::consts::PI * 0.03 * 0.03;
         eprintln!(
             "{boundary}: F = ({fx:.4}, {fy:.4}) N/m, buoyancy {buoyancy:.4} N/m, error {:.2}%",
             100.0 * (fy / buoyancy - 1.0)
         );
+        eprintln!("{boundary}: vertical pressure part {pressure:.4} N/m, viscous part {viscous:.2e} N/m");
         assert!((fy / buoyancy - 1.0).abs() < bound, "{boundary}: lift {fy} vs buoyancy {buoyancy}");
+        // At rest the time-mean viscous force vanishes: the load is the pressure's.
+        assert!(viscous.abs() < 0.01 * buoyancy, "{boundary}: viscous part {viscous} N/m");
+        assert!((pressure / buoyancy - 1.0).abs() < bound, "{boundary}: pressure part {pressure}");
         assert!(fx.abs() < 0.02 * buoyancy, "{boundary}: horizontal force {fx}");
         errors.push(fy / buoyancy - 1.0);
     }

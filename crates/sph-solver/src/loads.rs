@@ -17,13 +17,18 @@ use sph_kernels::Kernel;
 pub struct BodyLoad<const D: usize> {
     /// Force, N (2D: N per metre of span).
     pub force: Vector<D>,
+    /// The part of `force` from the pressure term of the momentum equation, N.
+    pub pressure: Vector<D>,
+    /// The part from the viscous term (laminar or artificial), N: on a free-slip body, purely
+    /// numerical. `force` is their sum (to round-off).
+    pub viscous: Vector<D>,
     /// Moment about the body's reference point, N m (2D: only the z component, N m/m).
     pub moment: [Real; 3],
 }
 
 impl<const D: usize> Default for BodyLoad<D> {
     fn default() -> Self {
-        Self { force: Vector::<D>::zeros(), moment: [0.0; 3] }
+        Self { force: Vector::<D>::zeros(), pressure: Vector::<D>::zeros(), viscous: Vector::<D>::zeros(), moment: [0.0; 3] }
     }
 }
 
@@ -37,18 +42,22 @@ fn moment<const D: usize>(r: &Vector<D>, f: &Vector<D>) -> [Real; 3] {
 impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> GatherContext<'_, D, K, V, Dd> {
     /// The force that the fluid (and buffer) neighbours exert on wall particle b, N (2D: N/m):
     /// minus the sum of m_i times the pressure and viscous acceleration of each neighbour i
-    /// due to b, the same pair terms as in the fluid's momentum equation.
+    /// due to b, the same pair terms as in the fluid's momentum equation. Returns the total,
+    /// its pressure part and its viscous part.
     #[inline(always)]
-    pub(crate) fn force_on_wall(&self, b: usize) -> Vector<D> {
-        let mut f = Vector::<D>::zeros();
+    pub(crate) fn force_on_wall(&self, b: usize) -> [Vector<D>; 3] {
+        let [mut f, mut fp, mut fv] = [Vector::<D>::zeros(); 3];
         for (i, r_bi, r2, h, inv_h) in self.pairs(b) {
             if self.kind[i] == ParticleKind::Boundary {
                 continue;
             }
             let (pair, acc_p) = self.pair_terms(i, b, -r_bi, r2, h, inv_h);
-            f -= (acc_p + self.visc.acceleration(&pair)) * self.mass[i];
+            let acc_v = self.visc.acceleration(&pair);
+            f -= (acc_p + acc_v) * self.mass[i];
+            fp -= acc_p * self.mass[i];
+            fv -= acc_v * self.mass[i];
         }
-        f
+        [f, fp, fv]
     }
 }
 
@@ -59,8 +68,8 @@ pub(crate) struct LoadSensor<const D: usize> {
     references: Vec<Vector<D>>,
     field: Option<FieldHandle>,
     loads: Vec<BodyLoad<D>>,
-    /// Reused work space: the force on each wall particle.
-    wall_forces: Vec<Vector<D>>,
+    /// Reused work space: the force on each wall particle, and its pressure and viscous parts.
+    wall_forces: Vec<[Vector<D>; 3]>,
 }
 
 impl<const D: usize> LoadSensor<D> {
@@ -99,18 +108,18 @@ impl<const D: usize> LoadSensor<D> {
     ) {
         let Some(field) = self.field else { return };
         let body = particles.scalar(field);
-        self.wall_forces.resize(ctx.pos.len(), Vector::<D>::zeros());
+        self.wall_forces.resize(ctx.pos.len(), [Vector::<D>::zeros(); 3]);
         self.wall_forces.par_iter_mut().with_min_len(512).enumerate().for_each(|(b, f)| {
             *f = if ctx.kind[b] == ParticleKind::Boundary && body[b] > 0.0 {
                 ctx.force_on_wall(b)
             } else {
-                Vector::<D>::zeros()
+                [Vector::<D>::zeros(); 3]
             };
         });
         for load in &mut self.loads {
             *load = BodyLoad::default();
         }
-        for (b, f) in self.wall_forces.iter().enumerate() {
+        for (b, [f, fp, fv]) in self.wall_forces.iter().enumerate() {
             let k = body[b] as usize;
             if k == 0 || k > self.references.len() {
                 continue;
@@ -119,6 +128,8 @@ impl<const D: usize> LoadSensor<D> {
             let arm = if ctx.periodic { periodicity.minimum_image(arm) } else { arm };
             let load = &mut self.loads[k - 1];
             load.force += f;
+            load.pressure += fp;
+            load.viscous += fv;
             for (a, c) in load.moment.iter_mut().zip(moment(&arm, f)) {
                 *a += c;
             }

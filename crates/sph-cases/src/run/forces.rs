@@ -1,7 +1,9 @@
 //! `forces.csv`: the force and moment of the fluid on each body, averaged over each
-//! diagnostics interval (time-weighted over the steps), with drag and lift coefficients when
-//! the case gives a reference speed. Rows: `t, body, fx, fy[, fz], moment (2D: mz; 3D: mx, my,
-//! mz)[, cd, cl]`; drag is along x, lift along the vertical axis.
+//! diagnostics interval (time-weighted over the steps), the force's pressure and viscous
+//! parts, and drag and lift coefficients when the case gives a reference speed. Rows: `t,
+//! body, fx, fy[, fz], moment (2D: mz; 3D: mx, my, mz), fx_pressure, fy_pressure[,
+//! fz_pressure], fx_viscous, fy_viscous[, fz_viscous][, cd, cl]`; drag is along x, lift along
+//! the vertical axis.
 
 use super::observer::{Ending, Findings, Observer};
 use crate::case::Case;
@@ -42,9 +44,10 @@ impl<const D: usize> ForceLog<D> {
         }
         let mut header = vec!["t", "body", "fx", "fy"];
         if D == 3 {
-            header.extend(["fz", "mx", "my", "mz"]);
+            header.extend(["fz", "mx", "my", "mz", "fx_pressure", "fy_pressure", "fz_pressure"]);
+            header.extend(["fx_viscous", "fy_viscous", "fz_viscous"]);
         } else {
-            header.push("moment");
+            header.extend(["moment", "fx_pressure", "fy_pressure", "fx_viscous", "fy_viscous"]);
         }
         let scale = case.force_coefficients.map(|f| {
             header.extend(["cd", "cl"]);
@@ -80,6 +83,8 @@ impl<const D: usize> Observer<D> for ForceLog<D> {
         let dt = s.last_dt();
         for (sum, load) in self.sums.iter_mut().zip(loads) {
             sum.force += load.force * dt;
+            sum.pressure += load.pressure * dt;
+            sum.viscous += load.viscous * dt;
             for (a, m) in sum.moment.iter_mut().zip(load.moment) {
                 *a += m * dt;
             }
@@ -104,6 +109,8 @@ impl<const D: usize> Observer<D> for ForceLog<D> {
             } else {
                 self.row.push(sum.moment[2] / self.span);
             }
+            self.row.extend((sum.pressure / self.span).iter());
+            self.row.extend((sum.viscous / self.span).iter());
             if let Some(scale) = &self.scale {
                 self.row.push(f[0] * scale[b]);
                 self.row.push(f[D - 1] * scale[b]);
