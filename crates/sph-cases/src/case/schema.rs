@@ -531,5 +531,19 @@ pub enum Validation {
         /// none): the fluid particle nearest each is followed (paths.csv, paths.png).
         #[serde(default)]
         paths: Vec<Vec<Real>>,
+        /// When the followed particles are chosen (default `Steady`: at `steady_from`, so the
+        /// paths are those of the steady flow and do not cross the start-up vortex).
+        #[serde(default)]
+        paths_release: PathRelease,
     },
+}
+
+/// When a wave-train case picks the particles whose paths it draws.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq, Default)]
+pub enum PathRelease {
+    /// At the first diagnostics time at or after `steady_from`.
+    #[default]
+    Steady,
+    /// At t = 0 (the paths cross the start-up).
+    Start,
 }

@@ -574,7 +574,7 @@ impl Validate for Validation {
 
 impl Validation {
     fn validate_wave_train(&self, case: &Case, field: &str) -> Result<(), CaseError> {
-        let Validation::WaveTrain { level, steady_from, x_range, waves_from, paths } = self else {
+        let Validation::WaveTrain { level, steady_from, x_range, waves_from, paths, .. } = self else {
             return Ok(());
         };
         let (d, g) = (case.dimension, &case.geometry);

@@ -4,7 +4,7 @@
 //! .png, waves.csv, current.csv and .png, paths.csv and .png and streamlines.png.
 
 use super::observer::{Ending, Findings, Observer};
-use crate::case::{Case, Validation};
+use crate::case::{Case, PathRelease, Validation};
 use crate::CaseError;
 use sph_analysis::current::MeanField;
 use sph_analysis::loads::TimeMean;
@@ -28,7 +28,8 @@ pub fn wave_field(case: &Case, level: Real, x_range: (Real, Real)) -> MeanField 
 
 /// Samples a wave-train case: the load on body 0 every step of the steady part, the free
 /// surface and the velocity field every diagnostics interval of it, and the followed
-/// particles every diagnostics interval from the start.
+/// particles every diagnostics interval from their release (the start of the steady part,
+/// or t = 0).
 pub(super) struct WaveTrainObserver<'a> {
     case: &'a Case,
     dir: PathBuf,
@@ -37,7 +38,10 @@ pub(super) struct WaveTrainObserver<'a> {
     x_range: (Real, Real),
     surface: ElevationMean,
     field: MeanField,
-    paths: Paths,
+    /// The start positions, until the paths are released; then the paths.
+    starts: Vec<[Real; 2]>,
+    paths: Option<Paths>,
+    release: PathRelease,
     load: TimeMean<2>,
 }
 
@@ -48,12 +52,16 @@ impl<'a> WaveTrainObserver<'a> {
         dir: &Path,
         solver: &Solver<D>,
     ) -> Result<Option<Self>, CaseError> {
-        let Some(Validation::WaveTrain { level, steady_from, x_range, paths, .. }) = &case.validation else {
+        let Some(Validation::WaveTrain { level, steady_from, x_range, paths, paths_release, .. }) = &case.validation
+        else {
             return Ok(None);
         };
         let starts: Vec<[Real; 2]> = paths.iter().map(|p| [p[0], p[1]]).collect();
-        let mut followed = Paths::choose(solver.particles(), &starts);
-        followed.record(solver.particles(), solver.time());
+        let followed = (*paths_release == PathRelease::Start).then(|| {
+            let mut followed = Paths::choose(solver.particles(), &starts);
+            followed.record(solver.particles(), solver.time());
+            followed
+        });
         Ok(Some(Self {
             case,
             dir: dir.to_path_buf(),
@@ -62,7 +70,9 @@ impl<'a> WaveTrainObserver<'a> {
             x_range: *x_range,
             surface: ElevationMean::default(),
             field: wave_field(case, *level, *x_range),
+            starts,
             paths: followed,
+            release: *paths_release,
             load: TimeMean::default(),
         }))
     }
@@ -73,7 +83,7 @@ impl<const D: usize> Observer<D> for WaveTrainObserver<'_> {
         self.case.diagnostics_interval
     }
 
-    /// The paths start from the initial state when the observer is made.
+    /// Paths released at the start are chosen and recorded when the observer is made.
     fn observes_start(&self) -> bool {
         false
     }
@@ -92,7 +102,12 @@ impl<const D: usize> Observer<D> for WaveTrainObserver<'_> {
     }
 
     fn observe(&mut self, s: &Solver<D>) -> Result<(), CaseError> {
-        self.paths.record(s.particles(), s.time());
+        if self.paths.is_none() && self.release == PathRelease::Steady && s.time() >= self.steady_from {
+            self.paths = Some(Paths::choose(s.particles(), &self.starts));
+        }
+        if let Some(paths) = self.paths.as_mut() {
+            paths.record(s.particles(), s.time());
+        }
         if s.time() >= self.steady_from {
             self.field.add(s.particles());
             let (x0, x1) = self.x_range;
@@ -115,7 +130,8 @@ impl<const D: usize> Observer<D> for WaveTrainObserver<'_> {
         let n = self.surface.snapshots();
         let report =
             wave_report(self.case, &self.dir, self.surface.mean(), n, self.load.mean(), Some(&self.field))?;
-        flow_pictures(self.case, &self.dir, &self.field, &self.paths, &report.elevation, self.level)?;
+        let paths = self.paths.clone().unwrap_or_default();
+        flow_pictures(self.case, &self.dir, &self.field, &paths, &report.elevation, self.level)?;
         findings.waves = Some(report);
         Ok(())
     }
