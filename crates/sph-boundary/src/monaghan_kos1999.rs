@@ -35,6 +35,8 @@ const Y_MIN_OVER_H: Real = 0.05;
 #[derive(Debug, Clone, Default)]
 pub struct MonaghanKos1999 {
     normals: Option<FieldHandle>,
+    /// The body number of each wall particle (0 for tank walls), when the set has bodies.
+    bodies: Option<FieldHandle>,
     /// Wall particle spacing Δp, m.
     spacing: Real,
 }
@@ -71,6 +73,7 @@ impl<const D: usize, K: Kernel<D>> BoundaryModel<D, K> for MonaghanKos1999 {
     ) -> Result<(), BoundaryError> {
         check_wall_densities(particles, "monaghan")?;
         self.normals = Some(wall_normals(particles, "monaghan")?);
+        self.bodies = particles.scalar_field(crate::BODY);
         self.spacing = wall_spacing(particles, eos.reference_density()).unwrap_or(0.0);
         let rho0 = eos.reference_density();
         let f = particles.fields_mut();
@@ -116,6 +119,7 @@ impl<const D: usize, K: Kernel<D>> BoundaryModel<D, K> for MonaghanKos1999 {
         let (pos, mass, hs, kind) =
             (particles.positions(), particles.masses(), particles.smoothing_lengths(), particles.kinds());
         let nb = particles.vector(normals);
+        let body = self.bodies.map(|f| particles.scalar(f));
         let c0 = ctx.eos.reference_sound_speed();
         let cone = if D == 3 { 3.0 / std::f64::consts::PI } else { 1.0 };
         accel.par_iter_mut().with_min_len(512).enumerate().for_each(|(a, acc)| {
@@ -137,7 +141,11 @@ impl<const D: usize, K: Kernel<D>> BoundaryModel<D, K> for MonaghanKos1999 {
                 // r = x_a - x_b; from the surface point x_s = x_b + n_b/2.
                 let rs = r - nb[b] * 0.5;
                 let y = rs.dot(&n);
-                if y >= 2.0 * h || y < -dp {
+                // Behind a body's surface point lies the body, or, at a section thinner than the
+                // support (a foil's trailing edge), the fluid on its other side, which this
+                // point must not push through the body: bodies push only the fluid in front.
+                let y_min = if body.is_some_and(|bd| bd[b] > 0.0) { 0.0 } else { -dp };
+                if y >= 2.0 * h || y < y_min {
                     return;
                 }
                 let tangential = (rs - n * y).norm();
