@@ -56,7 +56,19 @@ fn towing_tank_outputs_have_their_columns() {
     let forces = sph_io::CsvTable::read(&opts.out_dir.join("forces.csv")).unwrap();
     assert_eq!(
         forces.header,
-        ["t", "body", "fx", "fy", "moment", "fx_pressure", "fy_pressure", "fx_viscous", "fy_viscous", "cd", "cl"]
+        [
+            "t",
+            "body",
+            "fx",
+            "fy",
+            "moment",
+            "fx_pressure",
+            "fy_pressure",
+            "fx_viscous",
+            "fy_viscous",
+            "cd",
+            "cl"
+        ]
     );
     let rows = forces.rows;
     assert!(rows.len() >= 3, "{} rows", rows.len());
@@ -66,8 +78,20 @@ fn towing_tank_outputs_have_their_columns() {
     assert!((last[9] - last[2] / (0.5 * 1000.0 * 1.0 * 0.1)).abs() < 1e-9 * last[2].abs());
     // The parts add up to the force.
     for r in &rows {
-        assert!((r[5] + r[7] - r[2]).abs() <= 1e-9 * r[2].abs().max(1.0), "fx {} = {} + {}", r[2], r[5], r[7]);
-        assert!((r[6] + r[8] - r[3]).abs() <= 1e-9 * r[3].abs().max(1.0), "fy {} = {} + {}", r[3], r[6], r[8]);
+        assert!(
+            (r[5] + r[7] - r[2]).abs() <= 1e-9 * r[2].abs().max(1.0),
+            "fx {} = {} + {}",
+            r[2],
+            r[5],
+            r[7]
+        );
+        assert!(
+            (r[6] + r[8] - r[3]).abs() <= 1e-9 * r[3].abs().max(1.0),
+            "fy {} = {} + {}",
+            r[3],
+            r[6],
+            r[8]
+        );
     }
     // Monaghan-Kos gives no loads: no forces.csv rather than a wrong one.
     let mut opts = common::options("smoke-towing-monaghan");

@@ -11,7 +11,8 @@ use sph_io::CsvTable;
 /// omega_1 sqrt(L / g) of linear theory at h / L, from the reference table (its rows are
 /// exact values of the formula; h / L must be one of them).
 fn omega1(h_over_l: f64) -> f64 {
-    let t = CsvTable::read(&common::root().join("tests/data/analytical_sloshing_linear_frequencies.csv")).unwrap();
+    let t = CsvTable::read(&common::root().join("tests/data/analytical_sloshing_linear_frequencies.csv"))
+        .unwrap();
     let (ch, cw) = (t.column("h_over_L").unwrap(), t.column("omega1_sqrt_L_over_g").unwrap());
     let row = t.rows.iter().find(|r| (r[ch] - h_over_l).abs() < 1e-9).expect("a tabulated h/L");
     row[cw]
@@ -44,19 +45,28 @@ fn the_first_mode_rings_at_the_linear_frequency() {
     let opts = common::options("sloshing");
     run_case(&case, &common::root().join("cases"), &opts).unwrap();
     let gauges = CsvTable::read(&opts.out_dir.join("gauges.csv")).unwrap();
-    let (t, left, right) = (gauges.values("t").unwrap(), gauges.values("left").unwrap(), gauges.values("right").unwrap());
+    let (t, left, right) =
+        (gauges.values("t").unwrap(), gauges.values("left").unwrap(), gauges.values("right").unwrap());
     let (l, h, g) = (1.0, 0.3, 9.81);
     let t1 = 2.0 * std::f64::consts::PI / (omega1(h / l) * (g / l).sqrt());
     let series: Vec<(f64, f64)> = t.iter().copied().zip(left.iter().copied()).collect();
     let (measured, crossings) = period(&series, 0.0);
     let error = measured / t1 - 1.0;
-    eprintln!("sloshing: period {measured:.4} s from {crossings} crossings, linear theory {t1:.4} s ({:+.2}%)", 100.0 * error);
+    eprintln!(
+        "sloshing: period {measured:.4} s from {crossings} crossings, linear theory {t1:.4} s ({:+.2}%)",
+        100.0 * error
+    );
     assert!(crossings >= 6, "{crossings} zero crossings");
     assert!(error.abs() < 0.02, "period {measured} s against {t1} s ({:+.2}%)", 100.0 * error);
     // The gauges see the standing wave: the two ends move in opposition, each starting from
     // its crest or trough (eta = +-a cos(0.05 pi) = +-4.94 mm about h), within dp/10.
     let (a, dp) = (0.005 * (0.05 * std::f64::consts::PI).cos(), case.dp);
-    assert!((left[0] - (h + a)).abs() < 0.1 * dp && (right[0] - (h - a)).abs() < 0.1 * dp, "{} {}", left[0], right[0]);
+    assert!(
+        (left[0] - (h + a)).abs() < 0.1 * dp && (right[0] - (h - a)).abs() < 0.1 * dp,
+        "{} {}",
+        left[0],
+        right[0]
+    );
     let anti = left.iter().zip(&right).filter(|(l, r)| (*l - h) * (*r - h) < 0.0).count();
     assert!(anti as f64 > 0.9 * left.len() as f64, "the ends move in opposition {anti} of {}", left.len());
 }

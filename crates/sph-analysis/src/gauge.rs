@@ -32,7 +32,8 @@ pub struct Gauge<'a> {
 /// The fluid particles within reach of the vertical through `at`, as (height, horizontal
 /// distance squared, volume, smoothing length), sorted by height.
 fn column<const D: usize, K: Kernel<D>>(p: &ParticleSet<D>, at: &[Real]) -> Vec<(Real, Real, Real, Real)> {
-    let (pos, kind, m, rho, hs) = (p.positions(), p.kinds(), p.masses(), p.densities(), p.smoothing_lengths());
+    let (pos, kind, m, rho, hs) =
+        (p.positions(), p.kinds(), p.masses(), p.densities(), p.smoothing_lengths());
     let mut out: Vec<(Real, Real, Real, Real)> = (0..p.len())
         .filter(|&i| kind[i] != ParticleKind::Boundary)
         .filter_map(|i| {
@@ -47,7 +48,12 @@ fn column<const D: usize, K: Kernel<D>>(p: &ParticleSet<D>, at: &[Real]) -> Vec<
 
 /// The fluid fraction at height `z` on the gauge's vertical, from its column (sorted by
 /// height; `h_max` the largest smoothing length in it).
-fn fraction<const D: usize, K: Kernel<D>>(kernel: &K, column: &[(Real, Real, Real, Real)], h_max: Real, z: Real) -> Real {
+fn fraction<const D: usize, K: Kernel<D>>(
+    kernel: &K,
+    column: &[(Real, Real, Real, Real)],
+    h_max: Real,
+    z: Real,
+) -> Real {
     let reach = K::SUPPORT * h_max;
     let first = column.partition_point(|c| c.0 < z - reach);
     column[first..]
@@ -136,7 +142,11 @@ mod tests {
         for i in 0..12 {
             for k in 0..12 {
                 for j in 0..15 {
-                    let x = Vector::<3>::new((i as Real + 0.5) * dp, (k as Real + 0.5) * dp, (j as Real + 0.5) * dp);
+                    let x = Vector::<3>::new(
+                        (i as Real + 0.5) * dp,
+                        (k as Real + 0.5) * dp,
+                        (j as Real + 0.5) * dp,
+                    );
                     push(&mut p3, x, dp, ParticleKind::Fluid);
                 }
             }

@@ -65,7 +65,8 @@ pub fn run_current(case: &Case) -> Result<CurrentReport, CaseError> {
     let mut t = case.diagnostics_interval;
     while t <= case.end_time + 1e-12 {
         advance(&mut solver, t)?;
-        let levels: Vec<Real> = case.gauges.iter().map(|g| gauge_level(case, solver.particles(), g)).collect();
+        let levels: Vec<Real> =
+            case.gauges.iter().map(|g| gauge_level(case, solver.particles(), g)).collect();
         measure.sample(solver.particles(), solver.time(), solver.exchanged(), &levels);
         t += case.diagnostics_interval;
     }

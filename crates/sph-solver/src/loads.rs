@@ -28,7 +28,12 @@ pub struct BodyLoad<const D: usize> {
 
 impl<const D: usize> Default for BodyLoad<D> {
     fn default() -> Self {
-        Self { force: Vector::<D>::zeros(), pressure: Vector::<D>::zeros(), viscous: Vector::<D>::zeros(), moment: [0.0; 3] }
+        Self {
+            force: Vector::<D>::zeros(),
+            pressure: Vector::<D>::zeros(),
+            viscous: Vector::<D>::zeros(),
+            moment: [0.0; 3],
+        }
     }
 }
 

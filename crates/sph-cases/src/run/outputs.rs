@@ -6,8 +6,8 @@ use crate::case::{Case, Gauge, KernelName};
 use crate::CaseError;
 use sph_analysis::gauge::{self, water_level};
 use sph_core::{ParticleKind, ParticleSet, Real};
-use sph_kernels::{CubicSpline, QuinticSpline, WendlandC2};
 use sph_io::{scatter_field_plot, write_vtu, CsvWriter, PvdSeries};
+use sph_kernels::{CubicSpline, QuinticSpline, WendlandC2};
 use sph_solver::Solver;
 use std::path::{Path, PathBuf};
 

@@ -52,7 +52,8 @@ impl<'a> WaveTrainObserver<'a> {
         dir: &Path,
         solver: &Solver<D>,
     ) -> Result<Option<Self>, CaseError> {
-        let Some(Validation::WaveTrain { level, steady_from, x_range, paths, paths_release, .. }) = &case.validation
+        let Some(Validation::WaveTrain { level, steady_from, x_range, paths, paths_release, .. }) =
+            &case.validation
         else {
             return Ok(None);
         };
