@@ -6,8 +6,8 @@ pub mod size;
 
 use crate::case::{to_vector, WallSlipName};
 use crate::case::{
-    BoundaryName, Case, DiffusionConfig, EosConfig, IntegratorConfig, KernelName, OpenBoundaryConfig,
-    ViscosityConfig,
+    BoundaryName, Case, DiffusionConfig, EosConfig, HydrostaticName, IntegratorConfig, KernelName,
+    OpenBoundaryConfig, ViscosityConfig,
 };
 use crate::case::{BufferVelocityConfig, OpenKind, ZoneDensity};
 use crate::CaseError;
@@ -21,7 +21,9 @@ use sph_boundary::{
 use sph_core::{EquationOfState, LinearEos, NewParticle, ParticleKind, ParticleSet, Real, Tait, Vector};
 use sph_geometry::{body_particles, fill_box, tank_walls};
 use sph_kernels::{CubicSpline, Kernel, QuinticSpline, WendlandC2};
-use sph_solver::diffusion::{DensityDiffusion, Fourtakas2019, MolteniColagrossi2009, NoDiffusion};
+use sph_solver::diffusion::{
+    DensityDiffusion, Fourtakas2019, HydrostaticReference, MolteniColagrossi2009, NoDiffusion,
+};
 use sph_solver::integrator::{Integrator, Symplectic, Verlet};
 use sph_solver::viscosity::{LoShao2002, Monaghan1992, Morris1997, Viscosity};
 use sph_solver::{ForceModel, Limits, PhysicsParams, Solver, SolverParts, Wcsph};
@@ -294,10 +296,14 @@ fn with_diffusion<const D: usize, K: Kernel<D>, V: Viscosity<D>>(
         DiffusionConfig::Molteni { delta } => {
             finish(case, k, v, MolteniColagrossi2009 { delta, c0 }, eos, params)
         }
-        DiffusionConfig::Fourtakas { delta } => {
+        DiffusionConfig::Fourtakas { delta, hydrostatic } => {
             let tait = Tait::new(case.rho0, c0, case.fourtakas_gamma()?)
                 .map_err(|e| CaseError::invalid("eos", e, "valid Tait parameters"))?;
-            let dd = Fourtakas2019::new(delta, &tait, params.gravity);
+            let reference = match hydrostatic {
+                HydrostaticName::Local => HydrostaticReference::Local,
+                HydrostaticName::Surface => HydrostaticReference::Surface,
+            };
+            let dd = Fourtakas2019::new(delta, &tait, params.gravity, reference);
             finish(case, k, v, dd, eos, params)
         }
     }

@@ -186,7 +186,23 @@ pub enum DiffusionConfig {
     Fourtakas {
         /// Coefficient delta, in [0, 1] (0.1 is usual).
         delta: Real,
+        /// The hydrostatic density difference the term leaves alone (default `Local`; see
+        /// `sph_solver::diffusion::Fourtakas2019`).
+        #[serde(default)]
+        hydrostatic: HydrostaticName,
     },
+}
+
+/// The hydrostatic reference of Fourtakas diffusion.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq, Default)]
+pub enum HydrostaticName {
+    /// From each pair's local compressibility: antisymmetric, exact to second order at any
+    /// depth (the default).
+    #[default]
+    Local,
+    /// The paper's, exact below a particle at the surface only; it adds density to a
+    /// flowing fluid (docs/towing_tank.md).
+    Surface,
 }
 
 /// Wall model (see docs/boundaries.md).

@@ -126,7 +126,7 @@ impl Validate for DiffusionConfig {
             DiffusionConfig::Molteni { delta } => {
                 unit(&format!("{field}.delta"), delta, "a number in [0, 1]")
             }
-            DiffusionConfig::Fourtakas { delta } => {
+            DiffusionConfig::Fourtakas { delta, .. } => {
                 unit(&format!("{field}.delta"), delta, "a number in [0, 1]")?;
                 case.fourtakas_gamma().map(|_| ())
             }

@@ -4,7 +4,7 @@
 mod fourtakas2019;
 mod molteni_colagrossi2009;
 
-pub use fourtakas2019::Fourtakas2019;
+pub use fourtakas2019::{Fourtakas2019, HydrostaticReference};
 pub use molteni_colagrossi2009::MolteniColagrossi2009;
 
 use crate::Pair;
