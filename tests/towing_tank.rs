@@ -12,24 +12,34 @@ fn case_with(name: &str, sets: &[(&str, &str)]) -> Case {
 }
 
 /// U = 0.8 m/s over 0.5 m in a 4 m tank, at dp = 0.05 m (10 particles over the depth), for
-/// five flow-through times after 2 s of start-up.
+/// five flow-through times after 2 s of start-up, with Fourtakas density diffusion. The mean
+/// mass of the last flow-through may stray 1% from the start here: the level falls 2-3 mm
+/// (dp/20) along the tank with or without diffusion at this resolution, half as much at dp/2
+/// (docs/towing_tank.md), and one column of particles is 1.25% of the mass. With the paper's
+/// hydrostatic reference of the diffusion the mean mass fell 1.44%, which fails this.
 #[test]
 fn free_surface_current_keeps_its_depth_flux_mass_and_speed() {
-    check_current(&case_with("current_2d.ron", &[("dp", "0.05")]));
+    check_current(&case_with("current_2d.ron", &[("dp", "0.05")]), 0.01);
 }
 
-/// The same at the case's own resolution, dp = 0.025 m (about 6 min on 2 cores).
+/// The same at the case's own resolution, dp = 0.025 m (about 6 min on 2 cores): the mean
+/// mass of the last flow-through within 0.3% of the start (issue 16).
 #[test]
 #[ignore]
 fn free_surface_current_at_the_case_resolution() {
-    check_current(&case_with("current_2d.ron", &[]));
+    check_current(&case_with("current_2d.ron", &[]), 0.003);
 }
 
-fn check_current(case: &Case) {
+fn check_current(case: &Case, mass_bound: f64) {
     let r = towing::run_current(case).expect("the current runs");
     eprintln!("{r:#?}");
     assert!(case.end_time >= 2.0 + 5.0 * r.flow_through - 1e-9, "five flow-through times after start-up");
-    let depth_bound = (0.02 * r.depth).max(0.5 * case.dp);
+    assert!(
+        matches!(case.density_diffusion, sph_cases::case::DiffusionConfig::Fourtakas { .. }),
+        "the current runs with density diffusion"
+    );
+    // The level of every station within dp/4 of the inlet's (issue 16).
+    let depth_bound = 0.25 * case.dp;
     assert!(
         r.depth_error <= depth_bound,
         "depth error {} m > {depth_bound} m: {:?}",
@@ -47,7 +57,7 @@ fn check_current(case: &Case) {
     let expected = case.rho0 * r.speed * r.depth;
     assert!((r.flux_in / expected - 1.0).abs() < 0.02, "inflow {} vs rho0 U d = {expected}", r.flux_in);
     assert!(
-        r.mass_mean_deviation.abs() <= 0.01,
+        r.mass_mean_deviation.abs() <= mass_bound,
         "mean fluid mass strayed {:.2}% from its start",
         100.0 * r.mass_mean_deviation
     );
