@@ -177,3 +177,60 @@ fn dam_break_impact_never_leaks_through_a_wall() {
     }
     assert!(failures.is_empty(), "fluid on or behind a wall surface: {failures:?}");
 }
+
+/// Steps `case` with `steps` at most, checking after each step that no fluid particle centre
+/// is inside a body (its signed distance to the body's surface below zero). Returns the
+/// closest approach to a body surface, in dp, and the time the run reached.
+fn closest_approach_to_bodies(case: &Case) -> (f64, f64) {
+    let shapes = case.body_shapes().expect("body shapes");
+    let (mut solver, _) = sph_cases::build::solver::<2>(case).expect("builds");
+    let mut closest = f64::INFINITY;
+    while solver.time() < case.end_time {
+        if let Err(e) = solver.step() {
+            panic!("{}: stopped at t = {:.4} s: {e}", case.name, solver.time());
+        }
+        let p = solver.particles();
+        for (x, k) in p.positions().iter().zip(p.kinds()) {
+            if *k == ParticleKind::Fluid {
+                for s in &shapes {
+                    closest = closest.min(s.signed_distance(x));
+                }
+            }
+        }
+        assert!(closest > 0.0, "{}: a fluid particle inside a body at t = {:.4} s", case.name, solver.time());
+    }
+    (closest / case.dp, solver.time())
+}
+
+/// Monaghan & Kos's repulsive walls hold cylinders (issue 16): a body's points push the fluid
+/// on their own side only, the side of the nearest point the fluid is in front of. The still
+/// tank's cylinder (D/dp = 10) runs to 0.3 s and the Re = 20 cylinder of the towing tank
+/// (D/dp = 6) to 1 s of flow, 10 D of travel past it, without a fluid centre getting inside
+/// the body. A NACA section is refused by the case validator, with the reason: near its
+/// trailing edge it is thinner than the kernel support, fluid got into it and the run went
+/// unstable within 0.03 s.
+#[test]
+fn monaghan_walls_hold_cylinders_and_refuse_foils() {
+    let bodies = artefact::with_boundary(&common::case("artefact_bodies_2d.ron"), BoundaryName::Monaghan);
+    let err = bodies.validate().expect_err("Monaghan with a NACA section is refused").to_string();
+    assert!(
+        err.contains("boundary") && err.contains("geometry.bodies[1]") && err.contains("trailing edge"),
+        "{err}"
+    );
+    let mut tank = bodies.clone();
+    tank.geometry.bodies.truncate(1);
+    tank.end_time = 0.3;
+    tank.validate().expect("Monaghan runs a cylinder");
+    let (closest, t) = closest_approach_to_bodies(&tank);
+    println!(
+        "monaghan cylinder at rest: to t = {t:.3} s, closest fluid centre {closest:.3} dp from its surface"
+    );
+    let sets = [("dp".to_string(), "0.016666666666666666".to_string())];
+    let stream =
+        Case::from_file_with(&common::root().join("cases/cylinder_re20_2d.ron"), &sets).expect("case");
+    let mut stream = artefact::with_boundary(&stream, BoundaryName::Monaghan);
+    stream.end_time = 1.0;
+    stream.validate().expect("Monaghan runs a cylinder in a stream");
+    let (closest, t) = closest_approach_to_bodies(&stream);
+    println!("monaghan cylinder in a stream: to t = {t:.3} s, closest fluid centre {closest:.3} dp from its surface");
+}

@@ -82,6 +82,9 @@ pub fn advance(solver: &mut Solver<2>, t: Real) -> Result<(), CaseError> {
 /// Runs the still tank with one wall model and averages the tank measures over the snapshots
 /// taken every `case.diagnostics_interval` in the last quarter of `case.end_time`.
 pub fn run_tank(case: &Case) -> Result<TankMeasure, CaseError> {
+    // The wall model is swapped after the case file was read: the pairing of model and bodies
+    // is checked here (Monaghan refuses NACA sections).
+    case.validate()?;
     let (mut solver, _) = build::solver::<2>(case)?;
     let start = 0.75 * case.end_time;
     let mut t = start;

@@ -31,6 +31,7 @@ impl Case {
             positive("force_coefficients.speed", f.speed)?;
         }
         self.validate_wall_slip()?;
+        self.validate_wall_model_bodies()?;
         for (k, g) in self.gauges.iter().enumerate() {
             g.validate(self, &format!("gauges[{k}]"))?;
         }
@@ -81,6 +82,29 @@ impl Case {
                 ))
             }
             _ => Ok(()),
+        }
+    }
+
+    /// Monaghan & Kos's repulsive wall runs cylinders, not NACA sections: near the trailing
+    /// edge the section is thinner than the kernel support (1.4 dp at 24 mm from the edge of
+    /// the 0.203 m foil at dp = 5 mm), fluid gets into it and the run goes unstable within
+    /// 0.03 s (docs/boundaries.md).
+    fn validate_wall_model_bodies(&self) -> Result<(), CaseError> {
+        if self.boundary != BoundaryName::Monaghan {
+            return Ok(());
+        }
+        match self.geometry.bodies.iter().position(|b| matches!(b, BodyConfig::Naca { .. })) {
+            Some(k) => Err(CaseError::invalid(
+                "boundary",
+                "Monaghan",
+                format!(
+                    "Dynamic, Mdbc or Adami for a case with a NACA section (geometry.bodies[{k}]): \
+                     the repulsive wall lets fluid into the section where it is thinner than the \
+                     kernel support, near its trailing edge, and the run goes unstable \
+                     (docs/boundaries.md); Monaghan runs cylinders"
+                ),
+            )),
+            None => Ok(()),
         }
     }
 
