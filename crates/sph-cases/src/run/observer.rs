@@ -36,18 +36,22 @@ pub struct Findings {
 
 /// One output or measure of a run.
 pub trait Observer<const D: usize> {
-    /// Simulated time between observations, s (infinite: never during the run).
-    fn interval(&self) -> Real;
-
-    /// Whether the observer takes the initial state (default yes).
-    fn observes_start(&self) -> bool {
-        true
+    /// Simulated time between observations, s (default infinite: never during the run, for an
+    /// observer that only writes at the end).
+    fn interval(&self) -> Real {
+        Real::INFINITY
     }
 
-    /// Whether the observer takes the final state when it has not just observed (default
-    /// yes).
+    /// Whether the observer takes the initial state (default: when it observes during the
+    /// run, i.e. its interval is finite).
+    fn observes_start(&self) -> bool {
+        self.interval().is_finite()
+    }
+
+    /// Whether the observer takes the final state when it has not just observed (default:
+    /// when its interval is finite).
     fn observes_end(&self) -> bool {
-        true
+        self.interval().is_finite()
     }
 
     /// Called after every step (nothing by default).

@@ -106,18 +106,6 @@ pub(super) struct FinalPicture {
 }
 
 impl<const D: usize> Observer<D> for FinalPicture {
-    fn interval(&self) -> Real {
-        Real::INFINITY
-    }
-
-    fn observes_start(&self) -> bool {
-        false
-    }
-
-    fn observes_end(&self) -> bool {
-        false
-    }
-
     fn finish(&mut self, s: &Solver<D>, ending: Ending, _findings: &mut Findings) -> Result<(), CaseError> {
         if ending == Ending::Unstable {
             return Ok(());

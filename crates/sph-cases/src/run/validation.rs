@@ -108,18 +108,6 @@ struct HydrostaticValidation<'a> {
 }
 
 impl<const D: usize> Observer<D> for HydrostaticValidation<'_> {
-    fn interval(&self) -> Real {
-        Real::INFINITY
-    }
-
-    fn observes_start(&self) -> bool {
-        false
-    }
-
-    fn observes_end(&self) -> bool {
-        false
-    }
-
     fn finish(&mut self, s: &Solver<D>, ending: Ending, findings: &mut Findings) -> Result<(), CaseError> {
         if ending == Ending::Unstable {
             return Ok(());
