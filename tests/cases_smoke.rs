@@ -76,22 +76,17 @@ fn towing_tank_outputs_have_their_columns() {
     let last = rows.last().unwrap();
     assert!(last[2] > 0.0, "drag {}", last[2]);
     assert!((last[9] - last[2] / (0.5 * 1000.0 * 1.0 * 0.1)).abs() < 1e-9 * last[2].abs());
-    // The parts add up to the force.
+    // The parts add up to the force: (total, pressure, viscous) columns of x and of y.
     for r in &rows {
-        assert!(
-            (r[5] + r[7] - r[2]).abs() <= 1e-9 * r[2].abs().max(1.0),
-            "fx {} = {} + {}",
-            r[2],
-            r[5],
-            r[7]
-        );
-        assert!(
-            (r[6] + r[8] - r[3]).abs() <= 1e-9 * r[3].abs().max(1.0),
-            "fy {} = {} + {}",
-            r[3],
-            r[6],
-            r[8]
-        );
+        for (axis, (total, pressure, viscous)) in [("fx", (2, 5, 7)), ("fy", (3, 6, 8))] {
+            assert!(
+                (r[pressure] + r[viscous] - r[total]).abs() <= 1e-9 * r[total].abs().max(1.0),
+                "{axis} {} = {} + {}",
+                r[total],
+                r[pressure],
+                r[viscous]
+            );
+        }
     }
     // Monaghan-Kos gives no loads: no forces.csv rather than a wrong one.
     let mut opts = common::options("smoke-towing-monaghan");

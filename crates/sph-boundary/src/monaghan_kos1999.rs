@@ -128,25 +128,25 @@ impl<const D: usize, K: Kernel<D>> BoundaryModel<D, K> for MonaghanKos1999 {
             }
             let h = hs[a];
             let is_body = |b: usize| body.is_some_and(|bd| bd[b] > 0.0);
-            // The side of the bodies a is on: the normal of the body surface point nearest to
-            // it. Where a section is thinner than the support (a foil's trailing edge) the
-            // points of its other side are in reach too; they face away from a and must not
-            // push it, or they push it through the body.
-            // The nearest point that a is in front of decides (at a thin section a may be
-            // nearer to a point of the other side, which it is behind); when a is behind every
-            // point (it got into the body), the nearest point of all pushes it back out.
+            // A wall particle of the first layer (surface distance below the spacing) is a
+            // point of the wall line: its offset from a, r_s = x_a - x_s with the surface
+            // point x_s = x_b + n_b/2 (r = x_a - x_b), and its unit normal.
+            let surface_point = |b: usize, r: Vector<D>| {
+                let n2 = nb[b].norm_squared();
+                (kind[b] == ParticleKind::Boundary && n2 > 0.0 && n2 < 4.0 * dp * dp)
+                    .then(|| (r - nb[b] * 0.5, nb[b] / n2.sqrt()))
+            };
+            // The side of the bodies a is on: the normal of the nearest body point that a is in
+            // front of. Where a section is thinner than the support (a foil's trailing edge)
+            // the points of its other side are in reach too, and a may be nearer to one of
+            // them, which it is behind; they face away from a and must not push it, or they
+            // push it through the body. When a is behind every point (it got into the body),
+            // the nearest point of all pushes it back out.
             let (mut front, mut any) =
                 ((Real::INFINITY, Vector::<D>::zeros()), (Real::INFINITY, Vector::<D>::zeros()));
             if body.is_some() {
                 ctx.search.for_each_within(pos, &pos[a], |b, r, _| {
-                    if kind[b] != ParticleKind::Boundary || !is_body(b) {
-                        return;
-                    }
-                    let n2 = nb[b].norm_squared();
-                    if n2 == 0.0 || n2 >= 4.0 * dp * dp {
-                        return;
-                    }
-                    let (rs, n) = (r - nb[b] * 0.5, nb[b] / n2.sqrt());
+                    let Some((rs, n)) = surface_point(b, r).filter(|_| is_body(b)) else { return };
                     let d2 = rs.norm_squared();
                     if d2 < any.0 {
                         any = (d2, n);
@@ -159,20 +159,10 @@ impl<const D: usize, K: Kernel<D>> BoundaryModel<D, K> for MonaghanKos1999 {
             let nearest = if front.0.is_finite() { front } else { any };
             let mut f = Vector::<D>::zeros();
             ctx.search.for_each_within(pos, &pos[a], |b, r, _| {
-                if kind[b] != ParticleKind::Boundary {
-                    return;
-                }
-                let n2 = nb[b].norm_squared();
-                // Only the first layer (surface distance below the spacing) forms the wall line.
-                if n2 == 0.0 || n2 >= 4.0 * dp * dp {
-                    return;
-                }
-                let n = nb[b] / n2.sqrt();
+                let Some((rs, n)) = surface_point(b, r) else { return };
                 if is_body(b) && n.dot(&nearest.1) <= 0.0 {
                     return;
                 }
-                // r = x_a - x_b; from the surface point x_s = x_b + n_b/2.
-                let rs = r - nb[b] * 0.5;
                 let y = rs.dot(&n);
                 if y >= 2.0 * h || y < -dp {
                     return;

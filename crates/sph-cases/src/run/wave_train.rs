@@ -131,7 +131,7 @@ impl<const D: usize> Observer<D> for WaveTrainObserver<'_> {
         let n = self.surface.snapshots();
         let report =
             wave_report(self.case, &self.dir, self.surface.mean(), n, self.load.mean(), Some(&self.field))?;
-        let paths = self.paths.clone().unwrap_or_default();
+        let paths = self.paths.take().unwrap_or_default();
         flow_pictures(self.case, &self.dir, &self.field, &paths, &report.elevation, self.level)?;
         findings.waves = Some(report);
         Ok(())
