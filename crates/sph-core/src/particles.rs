@@ -216,6 +216,26 @@ impl<const D: usize> ParticleSet<D> {
         id
     }
 
+    /// Appends a particle made from particle `template` (a daughter of a split, a merged
+    /// particle): the values of `p`, and every extra field copied from `template`, so that what
+    /// plug-ins keep per particle (an integrator's earlier state, a wall model's field) follows
+    /// it. Returns the new, never-used id; `None` (and nothing pushed) if `template` is out of
+    /// range.
+    pub fn push_from(&mut self, template: usize, p: NewParticle<D>) -> Option<ParticleId> {
+        if template >= self.len() {
+            return None;
+        }
+        let id = self.push(p);
+        let last = self.len() - 1;
+        for (_, c) in &mut self.scalars {
+            c[last] = c[template];
+        }
+        for (_, c) in &mut self.vectors {
+            c[last] = c[template];
+        }
+        Some(id)
+    }
+
     /// Removes the particles for which `remove(i)` is true, keeping the order of the rest.
     /// Returns the number removed. Removed ids are never handed out again.
     pub fn remove_where(&mut self, mut remove: impl FnMut(usize) -> bool) -> usize {
@@ -475,6 +495,11 @@ impl<const D: usize> ParticleSet<D> {
     /// Largest smoothing length present (0 for an empty set), m.
     pub fn max_smoothing_length(&self) -> Real {
         self.smoothing_length.iter().copied().fold(0.0, Real::max)
+    }
+
+    /// Smallest smoothing length present (infinity for an empty set), m.
+    pub fn min_smoothing_length(&self) -> Real {
+        self.smoothing_length.iter().copied().fold(Real::INFINITY, Real::min)
     }
 
     /// Number of particles of the given kind.

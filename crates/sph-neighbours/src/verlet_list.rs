@@ -41,6 +41,10 @@ pub struct VerletList<const D: usize> {
     builds: u64,
     /// The largest number of entries (u32::MAX: the offsets are u32; lowered in tests).
     entry_limit: usize,
+    /// Smoothing lengths and kernel support of the last variable-h build (empty after a
+    /// uniform-radius build).
+    reference_h: Vec<Real>,
+    kappa: Real,
 }
 
 impl<const D: usize> Default for VerletList<D> {
@@ -57,6 +61,8 @@ impl<const D: usize> Default for VerletList<D> {
             generation: None,
             builds: 0,
             entry_limit: u32::MAX as usize,
+            reference_h: Vec::new(),
+            kappa: 0.0,
         }
     }
 }
@@ -84,13 +90,55 @@ impl<const D: usize> VerletList<D> {
         radius: Real,
         generation: u64,
     ) -> Result<bool, NeighbourError> {
-        let stale = self.generation != Some(generation)
+        let stale = self.is_stale(positions, radius, generation);
+        if stale {
+            self.rebuild(positions, radius, generation)?;
+        }
+        Ok(stale)
+    }
+
+    /// Whether the last build no longer serves `positions` for `radius`: the structure or the
+    /// periodicity changed, the radius grew, or a particle moved more than half the skin.
+    fn is_stale(&self, positions: &[Vector<D>], radius: Real, generation: u64) -> bool {
+        self.generation != Some(generation)
             || self.built_periodicity != Some(self.cells.periodicity())
             || positions.len() != self.reference.len()
             || radius > self.radius
-            || self.max_displacement2(positions) > 0.25 * self.skin * self.skin;
+            || self.max_displacement2(positions) > 0.25 * self.skin * self.skin
+    }
+
+    /// The list for particles of different smoothing lengths `hs` (m) and a kernel of support
+    /// `kappa` h: row i holds every j closer than kappa (h_i + h_j)/2 + skin, where the skin is
+    /// the skin fraction times kappa min h. Rows are then as tight for the fine particles of a
+    /// refined run as for the coarse ones (a single radius of kappa max h would give a fine
+    /// particle (h_max/h_min)^D times the candidates in every pair loop). The cells are those of
+    /// the largest pair radius. Rebuilds as [`VerletList::update`] does, and also when some h
+    /// has grown since the last build. With every h equal the rows are those of
+    /// [`VerletList::update`] with radius kappa h, except for the skin's size.
+    pub fn update_variable_h(
+        &mut self,
+        positions: &[Vector<D>],
+        hs: &[Real],
+        kappa: Real,
+        generation: u64,
+    ) -> Result<bool, NeighbourError> {
+        assert_eq!(positions.len(), hs.len(), "one smoothing length per position");
+        let (h_min, h_max) = hs
+            .par_iter()
+            .with_min_len(4096)
+            .fold(|| (Real::INFINITY, 0.0 as Real), |(a, b), &h| (a.min(h), b.max(h)))
+            .reduce(|| (Real::INFINITY, 0.0 as Real), |(a, b), (c, d)| (a.min(c), b.max(d)));
+        let radius = kappa * h_max;
+        let grown = self.reference_h.len() != hs.len()
+            || kappa != self.kappa
+            || hs.par_iter().zip(self.reference_h.par_iter()).with_min_len(4096).any(|(h, h0)| h > h0);
+        let stale = grown || self.is_stale(positions, radius, generation);
         if stale {
-            self.rebuild(positions, radius, generation)?;
+            let skin = self.skin_fraction * kappa * if hs.is_empty() { 0.0 } else { h_min };
+            self.build_rows(positions, radius, skin, generation, Some((hs, kappa)))?;
+            self.reference_h.clear();
+            self.reference_h.extend_from_slice(hs);
+            self.kappa = kappa;
         }
         Ok(stale)
     }
@@ -125,15 +173,36 @@ impl<const D: usize> VerletList<D> {
         generation: u64,
     ) -> Result<(), NeighbourError> {
         let skin = self.skin_fraction * radius;
+        self.reference_h.clear();
+        self.build_rows(positions, radius, skin, generation, None)
+    }
+
+    /// Builds the rows: all pairs within `radius + skin`, or with `variable = Some((hs,
+    /// kappa))` the pairs within kappa (h_i + h_j)/2 + skin.
+    fn build_rows(
+        &mut self,
+        positions: &[Vector<D>],
+        radius: Real,
+        skin: Real,
+        generation: u64,
+        variable: Option<(&[Real], Real)>,
+    ) -> Result<(), NeighbourError> {
         self.cells.update(positions, radius + skin)?;
         let n = positions.len();
         self.offsets.resize(n + 1, 0);
         let cells = &self.cells;
-        self.offsets[1..]
-            .par_iter_mut()
-            .with_min_len(BLOCK)
-            .enumerate()
-            .for_each(|(i, c)| *c = cells.neighbour_count(positions, i).min(u32::MAX as usize) as u32);
+        let filter = variable.map(|(hs, kappa)| PairRadius { hs, kappa, skin });
+        self.offsets[1..].par_iter_mut().with_min_len(BLOCK).enumerate().for_each(|(i, c)| {
+            let count = match &filter {
+                None => cells.neighbour_count(positions, i),
+                Some(f) => {
+                    let mut k = 0;
+                    cells.for_each_neighbour(positions, i, |j, _, r2| k += usize::from(f.keeps(i, j, r2)));
+                    k
+                }
+            };
+            *c = count.min(u32::MAX as usize) as u32
+        });
         // The running sum in u64, so that a list too long for u32 offsets is an error, not a
         // wrap-around.
         let mut total: u64 = 0;
@@ -150,7 +219,7 @@ impl<const D: usize> VerletList<D> {
         }
         let total = total as usize;
         self.entries.resize(total, 0);
-        fill(cells, positions, &self.offsets, 0, n, &mut self.entries);
+        fill(cells, positions, &self.offsets, filter.as_ref(), 0, n, &mut self.entries);
         self.reference.clear();
         self.reference.extend_from_slice(positions);
         self.radius = radius;
@@ -181,9 +250,29 @@ impl<const D: usize> VerletList<D> {
         self.builds
     }
 
+    /// Number of rows (particles) of the last build.
+    pub fn rows(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
     /// Total list entries, for diagnostics.
     pub fn entries(&self) -> usize {
         self.entries.len()
+    }
+}
+
+/// The pair criterion of a variable-h build: r < kappa (h_i + h_j)/2 + skin.
+struct PairRadius<'a> {
+    hs: &'a [Real],
+    kappa: Real,
+    skin: Real,
+}
+
+impl PairRadius<'_> {
+    #[inline]
+    fn keeps(&self, i: usize, j: usize, r2: Real) -> bool {
+        let r = 0.5 * self.kappa * (self.hs[i] + self.hs[j]) + self.skin;
+        r2 < r * r
     }
 }
 
@@ -193,6 +282,7 @@ fn fill<const D: usize>(
     cells: &CellList<D>,
     positions: &[Vector<D>],
     offsets: &[u32],
+    filter: Option<&PairRadius<'_>>,
     lo: usize,
     hi: usize,
     out: &mut [u32],
@@ -201,9 +291,11 @@ fn fill<const D: usize>(
         let base = offsets[lo] as usize;
         for (i, &start) in offsets.iter().enumerate().take(hi).skip(lo) {
             let mut k = start as usize - base;
-            cells.for_each_neighbour(positions, i, |j, _, _| {
-                out[k] = j as u32;
-                k += 1;
+            cells.for_each_neighbour(positions, i, |j, _, r2| {
+                if filter.is_none_or(|f| f.keeps(i, j, r2)) {
+                    out[k] = j as u32;
+                    k += 1;
+                }
             });
         }
         return;
@@ -211,8 +303,8 @@ fn fill<const D: usize>(
     let mid = lo + (hi - lo) / 2;
     let (a, b) = out.split_at_mut((offsets[mid] - offsets[lo]) as usize);
     rayon::join(
-        || fill(cells, positions, offsets, lo, mid, a),
-        || fill(cells, positions, offsets, mid, hi, b),
+        || fill(cells, positions, offsets, filter, lo, mid, a),
+        || fill(cells, positions, offsets, filter, mid, hi, b),
     );
 }
 
@@ -284,5 +376,45 @@ mod tests {
         // A structural change forces a rebuild.
         assert!(list.update(&x, radius, 8).unwrap());
         assert!(VerletList::<2>::new(-0.1).is_err());
+    }
+
+    #[test]
+    fn variable_h_rows_hold_every_pair_within_its_own_support_and_far_fewer_candidates() {
+        // A coarse lattice (h = 0.013) on the left, a fine one (h = 0.0065) on the right.
+        let mut x = Vec::new();
+        let mut hs = Vec::new();
+        for k in 0..400 {
+            x.push(Vector::<2>::new((k % 20) as Real * 0.01, (k / 20) as Real * 0.01));
+            hs.push(0.013);
+        }
+        for k in 0..1600 {
+            x.push(Vector::<2>::new(0.2 + (k % 40) as Real * 0.005, (k / 40) as Real * 0.005));
+            hs.push(0.0065);
+        }
+        let kappa = 2.0;
+        let mut list = VerletList::new(0.1).unwrap();
+        assert!(list.update_variable_h(&x, &hs, kappa, 1).unwrap());
+        let within = |i: usize, j: usize| {
+            let r = 0.5 * kappa * (hs[i] + hs[j]);
+            (x[i] - x[j]).norm_squared() < r * r
+        };
+        let mut got: Vec<(usize, usize)> = Vec::new();
+        for i in 0..x.len() {
+            got.extend(list.neighbours(i).iter().map(|&j| (i, j as usize)).filter(|&(i, j)| within(i, j)));
+        }
+        got.sort_unstable();
+        let mut want: Vec<(usize, usize)> = Vec::new();
+        for i in 0..x.len() {
+            want.extend((0..x.len()).filter(|&j| j != i && within(i, j)).map(|j| (i, j)));
+        }
+        assert_eq!(got, want);
+        // A fine particle's row holds the lattice points within 2.2 h_fine (about pi 2.86^2 - 1
+        // = 25), not those within the coarse radius 2.2 h_coarse (about 100).
+        let fine = 400 + 20 * 40 + 20;
+        assert!(list.neighbours(fine).len() <= 28, "{} candidates", list.neighbours(fine).len());
+        // Unchanged state: reused; a grown h: rebuilt.
+        assert!(!list.update_variable_h(&x, &hs, kappa, 1).unwrap());
+        hs[fine] = 0.007;
+        assert!(list.update_variable_h(&x, &hs, kappa, 1).unwrap());
     }
 }
