@@ -1,0 +1,565 @@
+//! The refinement pass: split the particles below the level of their region, merge those
+//! above it where partners allow.
+
+use crate::region::{target_level, Region};
+use crate::{Ledger, RefineError, Stencil, LEVEL};
+use sph_core::{FieldHandle, NewParticle, ParticleKind, ParticleSet, Real, Vector};
+use sph_kernels::Kernel;
+use sph_neighbours::{CellList, NeighbourSearch};
+
+/// The width of the kernel that smooths the h field, in level-0 smoothing lengths.
+const SMOOTHING_WIDTH: Real = 3.0;
+
+/// What the solver asks of a refinement scheme after each step.
+pub trait Refiner<const D: usize>: Send {
+    /// A short name for logs.
+    fn name(&self) -> &'static str;
+    /// Prepares the particles (registers fields) and refines the initial state; returns what
+    /// that did.
+    fn initialise(&mut self, particles: &mut ParticleSet<D>) -> Result<Ledger, RefineError>;
+    /// One pass after step `step`: splits and merges. Returns what it did.
+    fn apply(&mut self, particles: &mut ParticleSet<D>, step: u64) -> Result<Ledger, RefineError>;
+}
+
+/// Uniform resolution: nothing is ever split or merged.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoRefinement;
+
+impl<const D: usize> Refiner<D> for NoRefinement {
+    fn name(&self) -> &'static str {
+        "none"
+    }
+    fn initialise(&mut self, _: &mut ParticleSet<D>) -> Result<Ledger, RefineError> {
+        Ok(Ledger::default())
+    }
+    fn apply(&mut self, _: &mut ParticleSet<D>, _: u64) -> Result<Ledger, RefineError> {
+        Ok(Ledger::default())
+    }
+}
+
+/// The parameters of [`Refinement`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RefinementParams {
+    /// The split stencil.
+    pub stencil: Stencil,
+    /// Level-0 particle spacing, m.
+    pub dp: Real,
+    /// Level-0 smoothing length, m.
+    pub h: Real,
+    /// Run the pass every this many steps (>= 1).
+    pub every: u64,
+    /// Whether particles above the level of their region are merged.
+    pub merge: bool,
+}
+
+/// Splitting and merging by regions.
+pub struct Refinement<const D: usize, K: Kernel<D>> {
+    kernel: K,
+    params: RefinementParams,
+    regions: Vec<Box<dyn Region<D>>>,
+    max_level: u8,
+    level: Option<FieldHandle>,
+    /// Wall particle positions (walls are fixed) and their cells, for the wall check of
+    /// daughters.
+    walls: Vec<Vector<D>>,
+    wall_cells: CellList<D>,
+}
+
+impl<const D: usize, K: Kernel<D>> std::fmt::Debug for Refinement<D, K> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Refinement({:?}, {:?})", self.params, self.regions)
+    }
+}
+
+impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
+    /// A refinement scheme. Errors name the field: a stencil out of range or of another
+    /// dimension, a non-positive dp or h, `every` = 0, no region, or a region of level 0 or
+    /// above 8.
+    pub fn new(
+        kernel: K,
+        params: RefinementParams,
+        regions: Vec<Box<dyn Region<D>>>,
+    ) -> Result<Self, RefineError> {
+        if let Err((field, value, allowed)) = params.stencil.check() {
+            return Err(RefineError::config(format!("refinement.{field}"), value, allowed));
+        }
+        if params.stencil.pattern.dimension() != D {
+            return Err(RefineError::config(
+                "refinement.pattern",
+                params.stencil.pattern.name(),
+                format!(
+                    "a {D}D pattern ({})",
+                    if D == 2 { "Hexagon or Square" } else { "Icosahedron or KitsionasWhitworth" }
+                ),
+            ));
+        }
+        if !(params.dp > 0.0 && params.dp.is_finite() && params.h > 0.0 && params.h.is_finite()) {
+            return Err(RefineError::config(
+                "dp, h",
+                format!("{}, {}", params.dp, params.h),
+                "positive and finite",
+            ));
+        }
+        if params.every == 0 {
+            return Err(RefineError::config("refinement.every", 0, "at least 1 step"));
+        }
+        if regions.is_empty() {
+            return Err(RefineError::config("refinement.regions", "[]", "at least one region"));
+        }
+        if let Some(r) = regions.iter().find(|r| r.level() == 0 || r.level() > 8) {
+            return Err(RefineError::config("refinement.regions.level", r.level(), "1 to 8"));
+        }
+        let max_level = regions.iter().map(|r| r.level()).max().unwrap_or(0);
+        Ok(Self {
+            kernel,
+            params,
+            regions,
+            max_level,
+            level: None,
+            walls: Vec::new(),
+            wall_cells: CellList::new(),
+        })
+    }
+
+    /// Spacing of level `l`, m.
+    pub fn spacing(&self, l: u8) -> Real {
+        self.params.dp / self.params.stencil.pattern.level_ratio().powi(l as i32)
+    }
+
+    /// Nominal smoothing length of level `l`, m.
+    pub fn nominal_h(&self, l: u8) -> Real {
+        self.params.h / self.params.stencil.pattern.level_ratio().powi(l as i32)
+    }
+
+    fn level_handle(&self) -> Result<FieldHandle, RefineError> {
+        self.level.ok_or_else(|| RefineError::Particles("refinement used before initialise".into()))
+    }
+
+    /// Whether a daughter at `x` of level `l` would come closer than its spacing to a wall
+    /// particle.
+    fn near_wall(&self, x: &Vector<D>, l: u8) -> bool {
+        if self.walls.is_empty() {
+            return false;
+        }
+        let s2 = self.spacing(l).powi(2);
+        let mut near = false;
+        self.wall_cells.for_each_within(&self.walls, x, |_, _, r2| near |= r2 < s2);
+        near
+    }
+
+    /// Splits every fluid particle below the level of its region by one level.
+    fn split_pass(&mut self, particles: &mut ParticleSet<D>) -> Result<Ledger, RefineError> {
+        let lv = self.level_handle()?;
+        let mut ledger = Ledger::default();
+        let parents: Vec<usize> = {
+            let (x, kind, level) = (particles.positions(), particles.kinds(), particles.scalar(lv));
+            (0..particles.len())
+                .filter(|&i| {
+                    kind[i] == ParticleKind::Fluid
+                        && (level[i] as u8) < self.max_level
+                        && (level[i] as u8) < target_level(&self.regions, &x[i])
+                })
+                .collect()
+        };
+        if parents.is_empty() {
+            return Ok(ledger);
+        }
+        let mut split = vec![false; particles.len()];
+        for &i in &parents {
+            let (x, v, m, rho, p, h) = (
+                particles.positions()[i],
+                particles.velocities()[i],
+                particles.masses()[i],
+                particles.densities()[i],
+                particles.pressures()[i],
+                particles.smoothing_lengths()[i],
+            );
+            let l = particles.scalar(lv)[i] as u8 + 1;
+            let daughters = self.params.stencil.daughters::<D>(&x, h);
+            if daughters.iter().any(|(xd, _)| self.near_wall(xd, l)) {
+                ledger.blocked += 1;
+                continue;
+            }
+            for (xd, lambda) in daughters {
+                let d = NewParticle {
+                    position: xd,
+                    velocity: v,
+                    mass: lambda * m,
+                    density: rho,
+                    pressure: p,
+                    smoothing_length: self.params.stencil.alpha * h,
+                    kind: ParticleKind::Fluid,
+                };
+                particles
+                    .push_from(i, d)
+                    .ok_or_else(|| RefineError::Particles(format!("no particle {i}")))?;
+                let last = particles.len() - 1;
+                particles.scalar_mut(lv)[last] = l as Real;
+                ledger.created += 1;
+                ledger.mass_created += lambda * m;
+            }
+            split[i] = true;
+            ledger.splits += 1;
+            ledger.removed += 1;
+            ledger.mass_removed += m;
+        }
+        particles.remove_where(|i| i < split.len() && split[i]);
+        Ok(ledger)
+    }
+
+    /// Whether particle of level `l` at `x` is above the level required anywhere within two
+    /// level-0 smoothing lengths (a margin, so a particle on a region's edge is not split and
+    /// merged in turn).
+    fn coarsens(&self, x: &Vector<D>, l: u8) -> bool {
+        let m = 2.0 * self.params.h;
+        let mut t = target_level(&self.regions, x);
+        for k in 0..D {
+            for s in [-m, m] {
+                let mut y = *x;
+                y[k] += s;
+                t = t.max(target_level(&self.regions, &y));
+            }
+        }
+        l > t
+    }
+
+    /// Merges groups of N (the pattern's daughter count) neighbours of one level above their
+    /// region's into one particle of the level below.
+    fn merge_pass(&mut self, particles: &mut ParticleSet<D>) -> Result<Ledger, RefineError> {
+        let lv = self.level_handle()?;
+        let mut ledger = Ledger::default();
+        let n_group = self.params.stencil.pattern.daughters();
+        let mut candidates: Vec<usize> = {
+            let (x, kind, level) = (particles.positions(), particles.kinds(), particles.scalar(lv));
+            (0..particles.len())
+                .filter(|&i| {
+                    kind[i] == ParticleKind::Fluid && level[i] >= 1.0 && self.coarsens(&x[i], level[i] as u8)
+                })
+                .collect()
+        };
+        if candidates.len() < n_group {
+            return Ok(ledger);
+        }
+        // Deterministic: by id.
+        let ids = particles.ids();
+        candidates.sort_unstable_by_key(|&i| ids[i]);
+        let cx: Vec<Vector<D>> = candidates.iter().map(|&i| particles.positions()[i]).collect();
+        let hs = particles.smoothing_lengths();
+        let radius = K::SUPPORT * candidates.iter().map(|&i| hs[i]).fold(0.0, Real::max);
+        let mut cells = CellList::new();
+        cells.update(&cx, radius).map_err(|e| RefineError::Particles(e.to_string()))?;
+        let level = particles.scalar(lv).to_vec();
+        let mut taken = vec![false; candidates.len()];
+        let mut groups: Vec<Vec<usize>> = Vec::new();
+        for a in 0..candidates.len() {
+            if taken[a] {
+                continue;
+            }
+            let ia = candidates[a];
+            let reach2 = (K::SUPPORT * hs[ia]).powi(2);
+            let mut near: Vec<(Real, u64, usize)> = Vec::new();
+            cells.for_each_neighbour(&cx, a, |b, _, r2| {
+                let ib = candidates[b];
+                if !taken[b] && level[ib] == level[ia] && r2 < reach2 {
+                    near.push((r2, ids[ib].0, b));
+                }
+            });
+            if near.len() + 1 < n_group {
+                continue;
+            }
+            near.sort_unstable_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
+            let mut g = vec![a];
+            g.extend(near[..n_group - 1].iter().map(|t| t.2));
+            for &b in &g {
+                taken[b] = true;
+            }
+            groups.push(g.into_iter().map(|b| candidates[b]).collect());
+        }
+        let mut gone = vec![false; particles.len()];
+        for g in &groups {
+            let merged = self.merged(particles, g, lv);
+            particles
+                .push_from(g[0], merged.0)
+                .ok_or_else(|| RefineError::Particles("merge template".into()))?;
+            let last = particles.len() - 1;
+            particles.scalar_mut(lv)[last] = merged.1 as Real;
+            ledger.merges += 1;
+            ledger.created += 1;
+            ledger.mass_created += merged.0.mass;
+            for &i in g {
+                gone[i] = true;
+                ledger.removed += 1;
+                ledger.mass_removed += particles.masses()[i];
+            }
+        }
+        particles.remove_where(|i| i < gone.len() && gone[i]);
+        Ok(ledger)
+    }
+
+    /// The particle that replaces group `g`: summed mass, mass-weighted position, velocity and
+    /// pressure, the group's volume, and the smoothing length that matches the kernel's peak
+    /// (Vacondio et al. 2013), kept within half and twice the level's nominal h.
+    fn merged(&self, particles: &ParticleSet<D>, g: &[usize], lv: FieldHandle) -> (NewParticle<D>, u8) {
+        let (x, v, m, rho, p, h) = (
+            particles.positions(),
+            particles.velocities(),
+            particles.masses(),
+            particles.densities(),
+            particles.pressures(),
+            particles.smoothing_lengths(),
+        );
+        let mass: Real = g.iter().map(|&i| m[i]).sum();
+        let xm = g.iter().map(|&i| x[i] * m[i]).sum::<Vector<D>>() / mass;
+        let vm = g.iter().map(|&i| v[i] * m[i]).sum::<Vector<D>>() / mass;
+        let pm = g.iter().map(|&i| p[i] * m[i]).sum::<Real>() / mass;
+        let volume: Real = g.iter().map(|&i| m[i] / rho[i]).sum();
+        let l = particles.scalar(lv)[g[0]] as u8 - 1;
+        let peak: Real = g.iter().map(|&i| m[i] * self.kernel.value((xm - x[i]).norm(), h[i])).sum();
+        let nominal = self.nominal_h(l);
+        let hm = (mass * self.kernel.value(0.0, 1.0) / peak).powf(1.0 / D as Real);
+        let hm = if hm.is_finite() { hm.clamp(0.5 * nominal, 2.0 * nominal) } else { nominal };
+        let np = NewParticle {
+            position: xm,
+            velocity: vm,
+            mass,
+            density: mass / volume,
+            pressure: pm,
+            smoothing_length: hm,
+            kind: ParticleKind::Fluid,
+        };
+        (np, l)
+    }
+}
+
+impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
+    /// Sets the smoothing length of every fluid particle to the kernel average, over the
+    /// fluid within the level-0 support, of its neighbours' nominal h (that of their level):
+    /// h then ramps over about two level-0 smoothing lengths on each side of a level
+    /// interface instead of jumping by the level ratio. At a jump the symmetric pressure term
+    /// is not consistent (the sums of grad W over neighbours of two smoothing lengths differ,
+    /// and times the pressure push the levels apart); for a smooth h that error is of second
+    /// order. Does nothing while all fluid is of one level (then every h is the nominal).
+    fn smooth_h(&mut self, particles: &mut ParticleSet<D>) -> Result<(), RefineError> {
+        let lv = self.level_handle()?;
+        let fluid: Vec<usize> =
+            (0..particles.len()).filter(|&i| particles.kinds()[i] == ParticleKind::Fluid).collect();
+        let levels = particles.scalar(lv).to_vec();
+        let (lo, hi) =
+            fluid.iter().fold((u8::MAX, 0u8), |(a, b), &i| (a.min(levels[i] as u8), b.max(levels[i] as u8)));
+        if fluid.is_empty() || lo == hi {
+            for &i in &fluid {
+                particles.fields_mut().smoothing_length[i] = self.nominal_h(levels[i] as u8);
+            }
+            return Ok(());
+        }
+        // Sources: the fluid with its levels' nominal h, and the walls with their own h (so
+        // fluid beside a wall of coarser particles ramps towards the wall's h too).
+        let sources: Vec<usize> =
+            (0..particles.len()).filter(|&i| particles.kinds()[i] != ParticleKind::Buffer).collect();
+        let x: Vec<Vector<D>> = sources.iter().map(|&i| particles.positions()[i]).collect();
+        let target: Vec<Real> = sources
+            .iter()
+            .map(|&i| match particles.kinds()[i] {
+                ParticleKind::Fluid => self.nominal_h(levels[i] as u8),
+                _ => particles.smoothing_lengths()[i],
+            })
+            .collect();
+        let vol: Vec<Real> =
+            sources.iter().map(|&i| particles.masses()[i] / particles.densities()[i]).collect();
+        let is_fluid: Vec<bool> =
+            sources.iter().map(|&i| particles.kinds()[i] == ParticleKind::Fluid).collect();
+        let h0 = self.params.h * SMOOTHING_WIDTH;
+        let mut cells = CellList::new();
+        cells.update(&x, K::SUPPORT * h0).map_err(|e| RefineError::Particles(e.to_string()))?;
+        let w0 = self.kernel.value(0.0, h0);
+        let smoothed: Vec<Real> = (0..sources.len())
+            .filter(|&a| is_fluid[a])
+            .map(|a| {
+                let (mut num, mut den) = (vol[a] * w0 * target[a], vol[a] * w0);
+                cells.for_each_neighbour(&x, a, |b, _, r2| {
+                    let w = vol[b] * self.kernel.value(r2.sqrt(), h0);
+                    num += w * target[b];
+                    den += w;
+                });
+                num / den
+            })
+            .collect();
+        let hs = particles.fields_mut().smoothing_length;
+        for (k, &i) in fluid.iter().enumerate() {
+            hs[i] = smoothed[k];
+        }
+        Ok(())
+    }
+}
+
+impl<const D: usize, K: Kernel<D>> Refiner<D> for Refinement<D, K> {
+    fn name(&self) -> &'static str {
+        "split/merge"
+    }
+
+    fn initialise(&mut self, particles: &mut ParticleSet<D>) -> Result<Ledger, RefineError> {
+        let lv = match particles.scalar_field(LEVEL) {
+            Some(h) => h,
+            None => particles.add_scalar_field(LEVEL).map_err(|e| RefineError::Particles(e.to_string()))?,
+        };
+        self.level = Some(lv);
+        self.walls = (0..particles.len())
+            .filter(|&i| particles.kinds()[i] == ParticleKind::Boundary)
+            .map(|i| particles.positions()[i])
+            .collect();
+        if !self.walls.is_empty() {
+            self.wall_cells
+                .update(&self.walls, self.spacing(1))
+                .map_err(|e| RefineError::Particles(e.to_string()))?;
+        }
+        let mut ledger = Ledger::default();
+        for _ in 0..self.max_level {
+            ledger += self.split_pass(particles)?;
+        }
+        if ledger.splits > 0 {
+            self.smooth_h(particles)?;
+        }
+        Ok(ledger)
+    }
+
+    fn apply(&mut self, particles: &mut ParticleSet<D>, step: u64) -> Result<Ledger, RefineError> {
+        if !step.is_multiple_of(self.params.every) {
+            return Ok(Ledger::default());
+        }
+        let mut ledger = self.split_pass(particles)?;
+        if self.params.merge {
+            ledger += self.merge_pass(particles)?;
+        }
+        if ledger.splits + ledger.merges > 0 {
+            self.smooth_h(particles)?;
+        }
+        Ok(ledger)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{BoxRegion, Pattern};
+    use proptest::prelude::*;
+    use sph_kernels::CubicSpline;
+
+    fn fluid(x: Vector<2>, v: Vector<2>, m: Real, h: Real) -> NewParticle<2> {
+        NewParticle {
+            position: x,
+            velocity: v,
+            mass: m,
+            density: 1000.0 + m,
+            pressure: 0.0,
+            smoothing_length: h,
+            kind: ParticleKind::Fluid,
+        }
+    }
+
+    fn totals(p: &ParticleSet<2>) -> (Real, Vector<2>, Vector<2>) {
+        let (m, x, v) = (p.masses(), p.positions(), p.velocities());
+        let mass: Real = m.iter().sum();
+        let mom = (0..p.len()).map(|i| v[i] * m[i]).sum::<Vector<2>>();
+        let centre = (0..p.len()).map(|i| x[i] * m[i]).sum::<Vector<2>>() / mass;
+        (mass, mom, centre)
+    }
+
+    fn scheme(pattern: Pattern, region: BoxRegion<2>, merge: bool) -> Refinement<2, CubicSpline> {
+        let (stencil, _) = crate::optimise::level_stencil::<2, _>(CubicSpline, pattern, 1.5);
+        let params = RefinementParams { stencil, dp: 0.01, h: 0.015, every: 1, merge };
+        Refinement::new(CubicSpline, params, vec![Box::new(region)]).unwrap()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+
+        /// Every split and merge keeps the mass exactly (to round-off) and the momentum and
+        /// centre of mass to round-off, on random particles; the ledger's books agree.
+        #[test]
+        fn splits_and_merges_conserve_mass_and_momentum(
+            seed in proptest::collection::vec((0.0..1.0f64, 0.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, 0.5..2.0f64), 10..60),
+            hexagon in any::<bool>(),
+        ) {
+            let pattern = if hexagon { Pattern::Hexagon } else { Pattern::Square };
+            let mut p = ParticleSet::<2>::new();
+            for &(a, b, u, w, m) in &seed {
+                p.push(fluid(Vector::<2>::new(a * 0.1, b * 0.1), Vector::<2>::new(u, w), m * 0.1, 0.015));
+            }
+            let before = totals(&p);
+            let all = BoxRegion { min: Vector::<2>::new(-1.0, -1.0), max: Vector::<2>::new(1.0, 1.0), level: 1 };
+            let mut r = scheme(pattern, all, true);
+            let ledger = r.initialise(&mut p).unwrap();
+            prop_assert_eq!(ledger.splits as usize, seed.len());
+            prop_assert_eq!(p.len(), seed.len() * pattern.daughters());
+            let after = totals(&p);
+            prop_assert!((after.0 - before.0).abs() <= 1e-14 * before.0);
+            prop_assert!((ledger.mass_created - ledger.mass_removed).abs() <= 1e-14 * before.0);
+            prop_assert!((after.1 - before.1).norm() <= 1e-13 * (1.0 + before.1.norm()));
+            prop_assert!((after.2 - before.2).norm() <= 1e-14);
+            // Now the region is elsewhere: the daughters merge back where partners allow.
+            let far = BoxRegion { min: Vector::<2>::new(5.0, 5.0), max: Vector::<2>::new(6.0, 6.0), level: 1 };
+            let mut back = scheme(pattern, far, true);
+            back.initialise(&mut p).unwrap();
+            let ledger = back.apply(&mut p, 1).unwrap();
+            prop_assert!(ledger.merges > 0);
+            prop_assert_eq!(ledger.removed, ledger.merges * pattern.daughters() as u64);
+            prop_assert_eq!(p.len() as i64, (seed.len() * pattern.daughters()) as i64 + ledger.net());
+            let merged = totals(&p);
+            prop_assert!((merged.0 - before.0).abs() <= 1e-14 * before.0);
+            prop_assert!((merged.1 - before.1).norm() <= 1e-13 * (1.0 + before.1.norm()));
+            prop_assert!((merged.2 - before.2).norm() <= 1e-14);
+            let lv = p.scalar_field(LEVEL).unwrap();
+            let levels = p.scalar(lv);
+            prop_assert!(levels.iter().all(|&l| l == 0.0 || l == 1.0));
+            prop_assert_eq!(levels.iter().filter(|&&l| l == 0.0).count() as u64, ledger.merges);
+        }
+    }
+
+    #[test]
+    fn ids_are_new_for_daughters_and_extras_follow_the_parent() {
+        let mut p = ParticleSet::<2>::new();
+        let tag = p.add_scalar_field("tag").unwrap();
+        p.push(fluid(Vector::<2>::new(0.5, 0.5), Vector::<2>::new(1.0, 0.0), 0.1, 0.015));
+        p.push(fluid(Vector::<2>::new(0.9, 0.5), Vector::<2>::new(1.0, 0.0), 0.1, 0.015));
+        p.scalar_mut(tag)[0] = 7.0;
+        let region = BoxRegion { min: Vector::<2>::new(0.4, 0.4), max: Vector::<2>::new(0.6, 0.6), level: 1 };
+        let mut r = scheme(Pattern::Square, region, false);
+        r.initialise(&mut p).unwrap();
+        assert_eq!(p.len(), 5);
+        // The unsplit particle keeps its id; the daughters have ids never used before.
+        assert_eq!(p.ids()[0].0, 1);
+        assert!(p.ids()[1..].iter().all(|id| id.0 >= 2));
+        assert!(p.scalar(tag)[1..].iter().all(|&t| t == 7.0));
+        assert!(p.smoothing_lengths()[1..].iter().all(|&h| (h - 0.0075).abs() < 1e-15));
+    }
+
+    #[test]
+    fn a_daughter_that_would_touch_a_wall_blocks_the_split() {
+        let mut p = ParticleSet::<2>::new();
+        p.push(fluid(Vector::<2>::new(0.5, 0.005), Vector::<2>::zeros(), 0.1, 0.015));
+        let mut wall = fluid(Vector::<2>::new(0.5, -0.001), Vector::<2>::zeros(), 0.1, 0.015);
+        wall.kind = ParticleKind::Boundary;
+        p.push(wall);
+        let region = BoxRegion { min: Vector::<2>::new(0.0, 0.0), max: Vector::<2>::new(1.0, 1.0), level: 1 };
+        let mut r = scheme(Pattern::Square, region, false);
+        let ledger = r.initialise(&mut p).unwrap();
+        assert_eq!((ledger.splits, ledger.blocked, p.len()), (0, 1, 2));
+    }
+
+    #[test]
+    fn bad_parameters_name_the_field() {
+        let region = || -> Vec<Box<dyn Region<2>>> {
+            vec![Box::new(BoxRegion { min: Vector::<2>::zeros(), max: Vector::<2>::zeros(), level: 1 })]
+        };
+        let stencil = Stencil::equal_masses(Pattern::Square, 0.2, 0.5);
+        let params = RefinementParams { stencil, dp: 0.01, h: 0.015, every: 1, merge: true };
+        let e = Refinement::new(CubicSpline, RefinementParams { every: 0, ..params }, region()).unwrap_err();
+        assert!(e.to_string().contains("refinement.every"), "{e}");
+        let s3 = Stencil::equal_masses(Pattern::Icosahedron, 0.2, 0.5);
+        let e =
+            Refinement::new(CubicSpline, RefinementParams { stencil: s3, ..params }, region()).unwrap_err();
+        assert!(e.to_string().contains("refinement.pattern"), "{e}");
+        let e = Refinement::<2, _>::new(CubicSpline, params, vec![]).unwrap_err();
+        assert!(e.to_string().contains("refinement.regions"), "{e}");
+    }
+}
