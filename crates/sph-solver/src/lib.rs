@@ -20,6 +20,7 @@ mod loads;
 mod pair;
 mod physics;
 mod rhs;
+pub mod shifting;
 mod solver;
 pub mod viscosity;
 
@@ -45,6 +46,9 @@ pub enum SolverError {
         /// What is allowed.
         allowed: &'static str,
     },
+    /// Splitting or merging failed.
+    #[error("refinement: {0}")]
+    Refine(#[from] sph_refine::RefineError),
     /// The run went unstable.
     #[error("run unstable at t = {time:.6} s, step {step}: particle id {id} {reason} (position {position})")]
     Unstable {

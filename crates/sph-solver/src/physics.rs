@@ -17,6 +17,7 @@ use crate::diffusion::DensityDiffusion;
 use crate::gather::{Aux, GatherContext};
 use crate::loads::{BodyLoad, LoadSensor};
 use crate::rhs::{Derivatives, ForceModel, ModelNames};
+use crate::shifting::{ShiftContext, Shifting};
 use crate::viscosity::Viscosity;
 use crate::SolverError;
 use rayon::prelude::*;
@@ -76,6 +77,8 @@ pub struct Wcsph<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffu
     aux: Vec<Aux>,
     dt_stable: Real,
     loads: LoadSensor<D>,
+    shifting: Option<Box<dyn Shifting<D, K>>>,
+    shifts: Vec<Vector<D>>,
 }
 
 impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> std::fmt::Debug
@@ -114,6 +117,8 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
             aux: Vec::new(),
             dt_stable: Real::INFINITY,
             loads: LoadSensor::default(),
+            shifting: None,
+            shifts: Vec::new(),
         })
     }
 
@@ -125,19 +130,37 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
         self
     }
 
+    /// Adds particle shifting after every step (off by default).
+    pub fn with_shifting(mut self, shifting: Box<dyn Shifting<D, K>>) -> Self {
+        self.shifting = Some(shifting);
+        self
+    }
+
     /// The neighbour list of the last evaluation.
     pub fn neighbour_list(&self) -> &VerletList<D> {
         &self.search
     }
 
     fn update_search(&mut self, particles: &mut ParticleSet<D>, reorder: bool) -> Result<(), SolverError> {
-        let radius = K::SUPPORT * particles.max_smoothing_length();
+        let (h_min, h_max) = (particles.min_smoothing_length(), particles.max_smoothing_length());
+        let radius = K::SUPPORT * h_max;
         if reorder {
             // Sort by cell for locality; the new generation forces a list rebuild below.
             self.sorter.update(particles.positions(), radius)?;
             particles.permute(self.sorter.cell_order())?;
         }
-        self.search.update(particles.positions(), radius, particles.generation())?;
+        // Uniform h: one radius (what every unrefined run does). Variable h (a refined run):
+        // rows by each pair's own support, so fine particles do not carry the coarse radius.
+        if h_min == h_max {
+            self.search.update(particles.positions(), radius, particles.generation())?;
+        } else {
+            self.search.update_variable_h(
+                particles.positions(),
+                particles.smoothing_lengths(),
+                K::SUPPORT,
+                particles.generation(),
+            )?;
+        }
         Ok(())
     }
 
@@ -324,6 +347,34 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> For
         (self.boundary.coupling() == WallCoupling::Particles).then_some(self.loads.loads())
     }
 
+    fn shift(&mut self, particles: &mut ParticleSet<D>, dt: Real) -> usize {
+        let Some(shifting) = &self.shifting else {
+            return 0;
+        };
+        let mut out = std::mem::take(&mut self.shifts);
+        out.resize(particles.len(), Vector::<D>::zeros());
+        let ctx = ShiftContext {
+            pos: particles.positions(),
+            mass: particles.masses(),
+            rho: particles.densities(),
+            hs: particles.smoothing_lengths(),
+            kind: particles.kinds(),
+            list: &self.search,
+            kernel: self.kernel,
+            periodicity: self.params.periodicity,
+        };
+        // The list belongs to the positions of the step's last evaluation; a structural
+        // change since (none happens inside a step) would make its rows stale.
+        if self.search.rows() != particles.len() {
+            self.shifts = out;
+            return 0;
+        }
+        let capped = shifting.displacements(&ctx, dt, &mut out);
+        crate::shifting::apply(particles, &out);
+        self.shifts = out;
+        capped
+    }
+
     fn names(&self) -> ModelNames {
         ModelNames {
             dimension: D,
@@ -331,6 +382,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> For
             viscosity: V::NAME,
             diffusion: Dd::NAME,
             boundary: self.boundary.name(),
+            shifting: self.shifting.as_ref().map_or("none", |s| s.name()),
         }
     }
 }

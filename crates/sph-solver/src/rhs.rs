@@ -62,6 +62,8 @@ pub struct ModelNames {
     pub diffusion: &'static str,
     /// Wall model.
     pub boundary: &'static str,
+    /// Particle shifting ("none" when off).
+    pub shifting: &'static str,
 }
 
 impl std::fmt::Display for ModelNames {
@@ -70,7 +72,11 @@ impl std::fmt::Display for ModelNames {
             f,
             "{}D WCSPH: kernel {}, viscosity {}, density diffusion {}, boundary {}",
             self.dimension, self.kernel, self.viscosity, self.diffusion, self.boundary
-        )
+        )?;
+        if self.shifting != "none" {
+            write!(f, ", shifting {}", self.shifting)?;
+        }
+        Ok(())
     }
 }
 
@@ -116,4 +122,9 @@ pub trait ForceModel<const D: usize>: Send + Sync {
     fn body_loads(&self) -> Option<&[BodyLoad<D>]>;
     /// The models it is made of.
     fn names(&self) -> ModelNames;
+    /// Shifts the fluid particles after a step of `dt` (particle shifting, when the model has
+    /// it); returns how many shifts were capped. The default does nothing.
+    fn shift(&mut self, _particles: &mut ParticleSet<D>, _dt: Real) -> usize {
+        0
+    }
 }

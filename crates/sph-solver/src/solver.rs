@@ -7,6 +7,7 @@ use crate::{format_vector, ForceModel, RightHandSide, SolverError};
 use rayon::prelude::*;
 use sph_boundary::open::{Exchange, NoOpenBoundaries, OpenBoundaries};
 use sph_core::{ParticleKind, ParticleSet, Real, Vector};
+use sph_refine::{Ledger, NoRefinement, Refiner};
 
 /// Bounds that a healthy run stays inside.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -35,6 +36,8 @@ pub struct SolverParts<const D: usize> {
     pub limits: Limits<D>,
     /// Sort the particles by cell every this many steps (0: never).
     pub reorder_every: u64,
+    /// Splitting and merging after each step ([`NoRefinement`]: uniform resolution).
+    pub refine: Box<dyn Refiner<D>>,
 }
 
 impl<const D: usize> SolverParts<D> {
@@ -46,7 +49,15 @@ impl<const D: usize> SolverParts<D> {
         limits: Limits<D>,
         reorder_every: u64,
     ) -> Self {
-        Self { particles, model, open: Box::new(NoOpenBoundaries), integrator, limits, reorder_every }
+        Self {
+            particles,
+            model,
+            open: Box::new(NoOpenBoundaries),
+            integrator,
+            limits,
+            reorder_every,
+            refine: Box::new(NoRefinement),
+        }
     }
 }
 
@@ -101,6 +112,11 @@ pub struct Solver<const D: usize> {
     last_dt: Real,
     /// What crossed the open boundaries since the start.
     exchanged: Exchange,
+    refine: Box<dyn Refiner<D>>,
+    /// What refinement split and merged since the start (the initial refinement included).
+    refined: Ledger,
+    /// Particle shifts capped since the start.
+    capped_shifts: u64,
 }
 
 impl<const D: usize> std::fmt::Debug for Solver<D> {
@@ -120,9 +136,19 @@ impl<const D: usize> Solver<D> {
     /// Builds a solver, initialising the model, the open boundaries (which fill their zones)
     /// and the integrator on the particles.
     pub fn new(parts: SolverParts<D>) -> Result<Self, SolverError> {
-        let SolverParts { mut particles, mut model, mut open, mut integrator, limits, reorder_every } = parts;
+        let SolverParts {
+            mut particles,
+            mut model,
+            mut open,
+            mut integrator,
+            limits,
+            reorder_every,
+            mut refine,
+        } = parts;
         model.initialise(&mut particles)?;
         open.initialise(&mut particles, model.eos())?;
+        // The initial refinement before the integrator registers its fields (zero for all).
+        let refined = refine.initialise(&mut particles)?;
         integrator.initialise(&mut particles)?;
         let s = Self {
             particles,
@@ -135,6 +161,9 @@ impl<const D: usize> Solver<D> {
             reorder_every,
             last_dt: 0.0,
             exchanged: Exchange::default(),
+            refine,
+            refined,
+            capped_shifts: 0,
         };
         s.check()?;
         Ok(s)
@@ -146,10 +175,12 @@ impl<const D: usize> Solver<D> {
         let reorder = self.reorder_every > 0 && self.steps.is_multiple_of(self.reorder_every);
         let mut rhs = StepRhs { model: &mut *self.model, open: &mut *self.open };
         let dt = self.integrator.step(&mut self.particles, &mut rhs, self.time, reorder)?;
+        self.capped_shifts += self.model.shift(&mut self.particles, dt) as u64;
         self.time += dt;
         self.steps += 1;
         self.last_dt = dt;
         self.exchanged += self.open.exchange(&mut self.particles, self.model.eos(), self.time, dt);
+        self.refined += self.refine.apply(&mut self.particles, self.steps)?;
         let periodicity = self.model.periodicity();
         if periodicity.is_periodic() {
             self.particles
@@ -248,6 +279,16 @@ impl<const D: usize> Solver<D> {
     /// start.
     pub fn exchanged(&self) -> Exchange {
         self.exchanged
+    }
+
+    /// What refinement split and merged since the start, the initial refinement included.
+    pub fn refined(&self) -> Ledger {
+        self.refined
+    }
+
+    /// Particle shifts capped at a tenth of the spacing since the start.
+    pub fn capped_shifts(&self) -> u64 {
+        self.capped_shifts
     }
 
     /// The force model.
