@@ -58,14 +58,15 @@ pub fn dam_break_front_error(
 /// Distance of the leading edge of the fluid from the wall at `wall_x` along x, m: the
 /// largest fluid x plus dp/2 (the half cell each particle represents).
 pub fn front_position<const D: usize>(p: &ParticleSet<D>, wall_x: Real, dp: Real) -> Real {
-    let x_max = p
-        .positions()
-        .iter()
-        .zip(p.kinds())
-        .filter(|(_, &k)| k == ParticleKind::Fluid)
-        .map(|(x, _)| x[0])
-        .fold(Real::NEG_INFINITY, Real::max);
-    x_max + 0.5 * dp - wall_x
+    let fluid = || (0..p.len()).filter(|&i| p.kinds()[i] == ParticleKind::Fluid);
+    let (x, hs) = (p.positions(), p.smoothing_lengths());
+    let Some(lead) = fluid().max_by(|&a, &b| x[a][0].total_cmp(&x[b][0])) else {
+        return Real::NEG_INFINITY;
+    };
+    // The leading particle's half spacing: dp/2 at uniform resolution; with refinement its
+    // spacing is dp times its h over the coarsest fluid h.
+    let h_max = fluid().map(|i| hs[i]).fold(0.0, Real::max);
+    x[lead][0] + 0.5 * dp * (hs[lead] / h_max) - wall_x
 }
 
 #[cfg(test)]

@@ -13,6 +13,7 @@ pub mod build;
 pub mod case;
 pub mod overrides;
 pub mod run;
+pub mod stencils;
 pub mod sweep;
 pub mod towing;
 

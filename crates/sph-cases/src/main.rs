@@ -135,6 +135,13 @@ enum Command {
         #[arg(long = "set", value_name = "FIELD=VALUE")]
         sets: Vec<String>,
     },
+    /// Print the split-stencil table of docs/refinement.md (every kernel and pattern): the
+    /// published checks and the stencil a refined run uses, for one h/dp.
+    Stencils {
+        /// Smoothing length over particle spacing.
+        #[arg(long, default_value_t = 1.5)]
+        h_over_dp: f64,
+    },
     /// Measure the gap ratio G and t_eff / t around the bodies of a finished 2D run from its
     /// VTK snapshots (the artefact measure, in flow); writes body_gap.csv into the run folder.
     Gaps {
@@ -410,6 +417,16 @@ fn main() -> ExitCode {
         }
         Command::Waves { case, run, from, to, out, sets } => done(waves(case, run, from, to, out, sets)),
         Command::Gaps { case, run, from, to, sets } => done(gaps(case, run, from, to, sets)),
+        Command::Stencils { h_over_dp } => {
+            if (0.5..=3.0).contains(&h_over_dp) {
+                say!("{}", sph_cases::stencils::table(h_over_dp));
+                done(Ok(()))
+            } else {
+                done(Err(format!(
+                    "invalid value for `--h-over-dp`: {h_over_dp} (allowed: a number in [0.5, 3])"
+                )))
+            }
+        }
         Command::Artefact { tank, bodies, channel, out, refine, models, threads } => {
             done(artefact([tank, bodies, channel], out, refine, models, threads))
         }

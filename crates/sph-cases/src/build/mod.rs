@@ -2,12 +2,13 @@
 //! concrete kernel, viscosity, density diffusion, boundary model and integrator are chosen.
 //! [`size`] counts the particles first and refuses a case the machine cannot hold.
 
+pub mod refine;
 pub mod size;
 
 use crate::case::{to_vector, WallSlipName};
 use crate::case::{
     BoundaryName, Case, DiffusionConfig, EosConfig, HydrostaticName, IntegratorConfig, KernelName,
-    OpenBoundaryConfig, ViscosityConfig,
+    OpenBoundaryConfig, ShiftingConfig, ViscosityConfig,
 };
 use crate::case::{BufferVelocityConfig, OpenKind, ZoneDensity};
 use crate::CaseError;
@@ -25,13 +26,14 @@ use sph_solver::diffusion::{
     DensityDiffusion, Fourtakas2019, HydrostaticReference, MolteniColagrossi2009, NoDiffusion,
 };
 use sph_solver::integrator::{Integrator, Symplectic, Verlet};
+use sph_solver::shifting::DeltaPlus2017;
 use sph_solver::viscosity::{LoShao2002, Monaghan1992, Morris1997, Viscosity};
 use sph_solver::{ForceModel, Limits, PhysicsParams, Solver, SolverParts, Wcsph};
 
 /// Facts about a built case, for the log and the notes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BuildInfo {
-    /// Fluid particles.
+    /// Fluid particles (after the initial refinement).
     pub fluid: usize,
     /// Wall particles.
     pub boundary: usize,
@@ -223,18 +225,10 @@ pub fn solver<const D: usize>(case: &Case) -> Result<(Solver<D>, BuildInfo), Cas
         periodicity: case.periodicity::<D>(),
     };
     let c0 = case.sound_speed();
-    let Physics { model, open, nu_equivalent } = with_kernel::<D>(case, eos, params)?;
+    let Physics { model, open, refine, nu_equivalent } = with_kernel::<D>(case, eos, params)?;
     let integrator: Box<dyn Integrator<D>> = match case.integrator {
         IntegratorConfig::Verlet { corrector_every } => Box::new(Verlet::new(corrector_every)?),
         IntegratorConfig::Symplectic => Box::new(Symplectic::new()),
-    };
-    let info = BuildInfo {
-        fluid: particles.count(ParticleKind::Fluid),
-        boundary: particles.count(ParticleKind::Boundary),
-        wall_layers: case.wall_layers(),
-        h: case.h(),
-        c0,
-        nu_equivalent,
     };
     let limits = limits::<D>(case);
     let solver = Solver::new(SolverParts {
@@ -244,7 +238,17 @@ pub fn solver<const D: usize>(case: &Case) -> Result<(Solver<D>, BuildInfo), Cas
         integrator,
         limits,
         reorder_every: case.reorder_every,
+        refine,
     })?;
+    // Counted after the solver's start, which made the initial refinement.
+    let info = BuildInfo {
+        fluid: solver.particles().count(ParticleKind::Fluid),
+        boundary: solver.particles().count(ParticleKind::Boundary),
+        wall_layers: case.wall_layers(),
+        h: case.h(),
+        c0,
+        nu_equivalent,
+    };
     Ok((solver, info))
 }
 
@@ -253,6 +257,7 @@ pub fn solver<const D: usize>(case: &Case) -> Result<(Solver<D>, BuildInfo), Cas
 struct Physics<const D: usize> {
     model: Box<dyn ForceModel<D>>,
     open: Box<dyn OpenBoundaries<D>>,
+    refine: Box<dyn sph_refine::Refiner<D>>,
     nu_equivalent: Real,
 }
 
@@ -328,9 +333,13 @@ fn finish<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>
         BoundaryName::Adami => Box::new(Adami2012::new(slip)),
     };
     let nu = v.equivalent_kinematic_viscosity(case.h(), case.sound_speed());
-    let model = Wcsph::new(k, v, dd, eos, boundary, params)?.with_bodies(body_references::<D>(case));
+    let mut model = Wcsph::new(k, v, dd, eos, boundary, params)?.with_bodies(body_references::<D>(case));
+    if let Some(ShiftingConfig::DeltaPlus { speed }) = case.shifting {
+        model = model.with_shifting(Box::new(DeltaPlus2017::new(speed)));
+    }
     let open = Box::new(Zones::new(k, open_boundaries::<D, K>(case)?));
-    Ok(Physics { model: Box::new(model), open, nu_equivalent: nu })
+    let refine = refine::refiner::<D, K>(case, k)?;
+    Ok(Physics { model: Box::new(model), open, refine, nu_equivalent: nu })
 }
 
 /// The point about which each body's moment is taken: a cylinder's centre, a foil's pivot.

@@ -76,6 +76,111 @@ pub struct Case {
     /// only). The reference length is each body's diameter (cylinder) or chord (foil).
     #[serde(default)]
     pub force_coefficients: Option<ForceCoefficients>,
+    /// Variable resolution: particles split in finer regions and merge back outside them
+    /// (default none: uniform resolution, dp everywhere).
+    #[serde(default)]
+    pub refinement: Option<RefinementConfig>,
+    /// Particle shifting after every step (default none).
+    #[serde(default)]
+    pub shifting: Option<ShiftingConfig>,
+}
+
+/// Particle shifting models.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+pub enum ShiftingConfig {
+    /// The shifting of delta-plus SPH (Sun et al. 2017), with the flow's reference speed U,
+    /// m/s (> 0): the shift per step is 4 h U dt times the concentration gradient.
+    DeltaPlus {
+        /// Reference speed of the flow, m/s.
+        speed: Real,
+    },
+}
+
+/// Variable resolution by splitting and merging (crate `sph-refine`).
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RefinementConfig {
+    /// Split pattern: `Hexagon` or `Square` in 2D, `Icosahedron` or `KitsionasWhitworth` in 3D.
+    /// Level k has spacing dp / r^k with r = (daughters)^(1/D): 2 for the square, sqrt 7 for
+    /// the hexagon, 13^(1/3) in 3D.
+    pub pattern: PatternName,
+    /// Separation and smoothing length of the daughters (default `Level`).
+    #[serde(default)]
+    pub stencil: StencilConfig,
+    /// Run the split/merge pass every this many steps (default 10; at least 1).
+    #[serde(default = "default_refine_every")]
+    pub every: u64,
+    /// Merge particles above the level of their region back (default true).
+    #[serde(default = "default_true")]
+    pub merge: bool,
+    /// Where particles must be finer: each region with its level (1 to 4).
+    pub regions: Vec<RegionConfig>,
+}
+
+fn default_refine_every() -> u64 {
+    10
+}
+
+fn default_true() -> bool {
+    true
+}
+
+/// Split patterns.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
+pub enum PatternName {
+    /// 2D: hexagon of 6 with a centre daughter (Vacondio et al. 2013).
+    Hexagon,
+    /// 2D: square of 4.
+    Square,
+    /// 3D: icosahedron of 12 with a centre daughter (Vacondio et al. 2016).
+    Icosahedron,
+    /// 3D: centre and 12 hexagonal-close-packed daughters (Kitsionas & Whitworth 2002).
+    KitsionasWhitworth,
+}
+
+/// How the daughters are placed.
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq)]
+pub enum StencilConfig {
+    /// alpha = 1/r, so h/dp is the same at every level, equal masses, and the separation that
+    /// minimises the density error inside a refined region for the case's kernel and h/dp
+    /// (computed at start; docs/refinement.md has the table).
+    #[default]
+    Level,
+    /// Given values: separation eps (in units of the parent's h, (0, 2]), smoothing-length
+    /// ratio alpha ((0, 1.5]) and the centre daughter's mass fraction (default: equal masses).
+    Given {
+        /// Separation in units of the parent's h.
+        eps: Real,
+        /// Daughter h over parent h.
+        alpha: Real,
+        /// Mass fraction of the centre daughter (patterns with one).
+        #[serde(default)]
+        lambda_centre: Option<Real>,
+    },
+}
+
+/// A refinement region.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum RegionConfig {
+    /// An axis-aligned box.
+    Box {
+        /// Lower corner, m.
+        min: Vec<Real>,
+        /// Upper corner, m.
+        max: Vec<Real>,
+        /// Level inside (1 to 4).
+        level: u8,
+    },
+    /// The water within `width` of a body's surface.
+    Band {
+        /// Index of the body in `geometry.bodies`.
+        body: usize,
+        /// Width, m (> 0).
+        width: Real,
+        /// Level inside (1 to 4).
+        level: u8,
+    },
 }
 
 /// Reference values of the force coefficients C = F / (rho0 U^2 L / 2).

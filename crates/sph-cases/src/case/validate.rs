@@ -8,6 +8,7 @@ use super::schema::{
     Geometry, IntegratorConfig, OpenBoundaryConfig, OpenKind, SurfaceShape, Validation, ViscosityConfig,
     ZoneDensity,
 };
+use super::schema::{PatternName, RefinementConfig, RegionConfig, StencilConfig};
 use crate::CaseError;
 use sph_core::Real;
 
@@ -37,6 +38,12 @@ impl Case {
         }
         if let Some(v) = &self.validation {
             v.validate(self, "validation")?;
+        }
+        if let Some(r) = &self.refinement {
+            r.validate(self, "refinement")?;
+        }
+        if let Some(super::schema::ShiftingConfig::DeltaPlus { speed }) = self.shifting {
+            positive("shifting.speed", speed)?;
         }
         Ok(())
     }
@@ -693,4 +700,85 @@ pub(crate) fn vector(field: &str, v: &[Real], len: usize) -> Result<(), CaseErro
         return Err(CaseError::invalid(field, x, "finite components"));
     }
     Ok(())
+}
+
+impl Validate for RefinementConfig {
+    fn validate(&self, case: &Case, field: &str) -> Result<(), CaseError> {
+        let d = case.dimension;
+        let dim = match self.pattern {
+            PatternName::Hexagon | PatternName::Square => 2,
+            PatternName::Icosahedron | PatternName::KitsionasWhitworth => 3,
+        };
+        if dim != d {
+            let allowed =
+                if d == 2 { "Hexagon or Square (2D)" } else { "Icosahedron or KitsionasWhitworth (3D)" };
+            return Err(CaseError::invalid(
+                format!("{field}.pattern"),
+                format!("{:?}", self.pattern),
+                allowed,
+            ));
+        }
+        if self.every == 0 {
+            return Err(CaseError::invalid(format!("{field}.every"), 0, "at least 1 step"));
+        }
+        if let StencilConfig::Given { eps, alpha, lambda_centre } = self.stencil {
+            if !(eps > 0.0 && eps <= 2.0) {
+                return Err(CaseError::invalid(format!("{field}.stencil.eps"), eps, "a number in (0, 2]"));
+            }
+            if !(alpha > 0.0 && alpha <= 1.5) {
+                return Err(CaseError::invalid(
+                    format!("{field}.stencil.alpha"),
+                    alpha,
+                    "a number in (0, 1.5]",
+                ));
+            }
+            if let Some(l) = lambda_centre {
+                if self.pattern == PatternName::Square || !(0.0..1.0).contains(&l) {
+                    return Err(CaseError::invalid(
+                        format!("{field}.stencil.lambda_centre"),
+                        l,
+                        "in [0, 1), and only for a pattern with a centre daughter (not Square)",
+                    ));
+                }
+            }
+        }
+        if self.regions.is_empty() {
+            return Err(CaseError::invalid(format!("{field}.regions"), "[]", "at least one region"));
+        }
+        for (k, r) in self.regions.iter().enumerate() {
+            let f = format!("{field}.regions[{k}]");
+            let level = match r {
+                RegionConfig::Box { min, max, level } => {
+                    vector(&format!("{f}.min"), min, d)?;
+                    vector(&format!("{f}.max"), max, d)?;
+                    if let Some(a) = (0..d).find(|&a| min[a] >= max[a]) {
+                        return Err(CaseError::invalid(
+                            format!("{f}.max"),
+                            format!("{:?}", max),
+                            format!("above min ({:?}) on every axis (axis {a} is not)", min),
+                        ));
+                    }
+                    *level
+                }
+                RegionConfig::Band { body, width, level } => {
+                    if *body >= case.geometry.bodies.len() {
+                        return Err(CaseError::invalid(
+                            format!("{f}.body"),
+                            body,
+                            format!(
+                                "the index of a body in geometry.bodies (there are {})",
+                                case.geometry.bodies.len()
+                            ),
+                        ));
+                    }
+                    positive(&format!("{f}.width"), *width)?;
+                    *level
+                }
+            };
+            if !(1..=4).contains(&level) {
+                return Err(CaseError::invalid(format!("{f}.level"), level, "1 to 4"));
+            }
+        }
+        Ok(())
+    }
 }

@@ -31,6 +31,18 @@ const COLUMNS: [&str; 15] = [
     "flux_out",
 ];
 
+/// The refinement ledger's columns (runs with `refinement`), counts since the start, the
+/// initial refinement included; masses in kg (2D: kg/m).
+const REFINEMENT_COLUMNS: [&str; 7] = [
+    "splits",
+    "merges",
+    "split_blocked",
+    "refine_created",
+    "refine_removed",
+    "refine_mass_created",
+    "refine_mass_removed",
+];
+
 /// Writes one row of `diagnostics.csv` per observation.
 pub(super) struct Diagnostics<'a> {
     case: &'a Case,
@@ -45,6 +57,9 @@ impl<'a> Diagnostics<'a> {
         let mut header = COLUMNS.to_vec();
         if case.front.is_some() {
             header.push("front_x");
+        }
+        if case.refinement.is_some() {
+            header.extend_from_slice(&REFINEMENT_COLUMNS);
         }
         let csv = CsvWriter::create(&dir.join("diagnostics.csv"), &header)?;
         Ok(Self { case, csv, row: Vec::with_capacity(header.len()), last_books: (0.0, Exchange::default()) })
@@ -85,6 +100,18 @@ impl<const D: usize> Observer<D> for Diagnostics<'_> {
         ]);
         if let Some(f) = self.case.front {
             self.row.push(front_position(s.particles(), f.wall_x, self.case.dp));
+        }
+        if self.case.refinement.is_some() {
+            let l = s.refined();
+            self.row.extend_from_slice(&[
+                l.splits as Real,
+                l.merges as Real,
+                l.blocked as Real,
+                l.created as Real,
+                l.removed as Real,
+                l.mass_created,
+                l.mass_removed,
+            ]);
         }
         Ok(self.csv.row(&self.row)?)
     }

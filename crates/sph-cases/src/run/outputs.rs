@@ -119,6 +119,32 @@ impl<const D: usize> Observer<D> for FinalPicture {
             .map(|(v, &k)| if k == ParticleKind::Fluid { v.norm() } else { Real::NAN })
             .collect();
         let path = self.dir.join("final_state.png");
-        Ok(scatter_field_plot(&path, &format!("t = {:.4} s", s.time()), &points, &values, "speed [m/s]")?)
+        scatter_field_plot(&path, &format!("t = {:.4} s", s.time()), &points, &values, "speed [m/s]")?;
+        // A run of several resolutions also gets its particles coloured by spacing,
+        // (m / rho)^(1/D), the size each particle stands for.
+        let fluid = (0..p.len()).filter(|&i| p.kinds()[i] == ParticleKind::Fluid);
+        let (lo, hi) = fluid
+            .map(|i| p.smoothing_lengths()[i])
+            .fold((Real::INFINITY, 0.0 as Real), |(a, b), h| (a.min(h), b.max(h)));
+        if lo < hi {
+            let spacing: Vec<Real> = (0..p.len())
+                .map(|i| {
+                    if p.kinds()[i] == ParticleKind::Fluid {
+                        1e3 * (p.masses()[i] / p.densities()[i]).powf(1.0 / D as Real)
+                    } else {
+                        Real::NAN
+                    }
+                })
+                .collect();
+            let path = self.dir.join("final_spacing.png");
+            scatter_field_plot(
+                &path,
+                &format!("t = {:.4} s", s.time()),
+                &points,
+                &spacing,
+                "particle spacing [mm]",
+            )?;
+        }
+        Ok(())
     }
 }
