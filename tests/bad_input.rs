@@ -342,3 +342,36 @@ fn overlapping_fluid_blocks_are_refused() {
     assert_ne!(t, base());
     Case::from_ron(&t).unwrap();
 }
+
+#[test]
+fn refinement_and_shifting_fields_are_checked() {
+    let with = |r: &str| {
+        base().replace("validation: Some(Hydrostatic),", &format!("validation: Some(Hydrostatic),\n    {r}"))
+    };
+    let region = "regions: [Box(min: [0.0, 0.05], max: [0.4, 0.1], level: 1)]";
+    Case::from_ron(&with(&format!("refinement: Some((pattern: Square, {region})),"))).unwrap();
+    let cases: [(String, &[&str]); 7] = [
+        (format!("refinement: Some((pattern: Icosahedron, {region})),"), &["refinement.pattern", "Icosahedron", "Hexagon or Square"]),
+        ("refinement: Some((pattern: Square, regions: [])),".into(), &["refinement.regions", "at least one"]),
+        (
+            "refinement: Some((pattern: Square, regions: [Box(min: [0.0, 0.05], max: [0.4, 0.1], level: 0)])),".into(),
+            &["refinement.regions[0].level", "0", "1 to 4"],
+        ),
+        (
+            "refinement: Some((pattern: Square, regions: [Band(body: 2, width: 0.01, level: 1)])),".into(),
+            &["refinement.regions[0].body", "2", "there are 0"],
+        ),
+        (
+            "refinement: Some((pattern: Square, regions: [Box(min: [0.0, 0.05], max: [0.4, 0.01], level: 1)])),".into(),
+            &["refinement.regions[0].max", "above min"],
+        ),
+        (
+            format!("refinement: Some((pattern: Square, stencil: Given(eps: 0.3, alpha: 0.5, lambda_centre: Some(0.2)), {region})),"),
+            &["refinement.stencil.lambda_centre", "0.2", "not Square"],
+        ),
+        ("shifting: Some(DeltaPlus(speed: -1.0)),".into(), &["shifting.speed", "-1", "> 0"]),
+    ];
+    for (text, parts) in cases.iter() {
+        assert_names(&refused(&with(text)), parts);
+    }
+}

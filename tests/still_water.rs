@@ -18,9 +18,7 @@ fn still_water_stays_hydrostatic_and_at_rest() {
     let width = case.geometry.tank_max[0];
     // Settle, then average the pressure over the last 0.2 s to remove acoustic ripples.
     let (t_end, t_avg) = (case.end_time, case.end_time - 0.2);
-    let nbins = (depth / (2.0 * dp)).round() as usize;
-    let mut sum = vec![0.0; nbins];
-    let mut count = vec![0usize; nbins];
+    let mut bins = common::PressureBins::new(depth, dp);
     let mut speed_max: Real = 0.0;
     while solver.time() < t_end {
         solver.step().unwrap();
@@ -28,13 +26,7 @@ fn still_water_stays_hydrostatic_and_at_rest() {
             continue;
         }
         let p = solver.particles();
-        for ((x, &k), &pr) in p.positions().iter().zip(p.kinds()).zip(p.pressures()) {
-            if k == ParticleKind::Fluid {
-                let b = ((x.y / (2.0 * dp)).floor() as usize).min(nbins - 1);
-                sum[b] += pr;
-                count[b] += 1;
-            }
-        }
+        bins.add(p);
         speed_max = speed_max.max(summary(p).speed_max);
     }
     let p = solver.particles();
@@ -47,27 +39,9 @@ fn still_water_stays_hydrostatic_and_at_rest() {
         }
     }
     // The free surface (top of the fluid) after settling, from the largest fluid height.
-    let top = p
-        .positions()
-        .iter()
-        .zip(p.kinds())
-        .filter(|(_, &k)| k == ParticleKind::Fluid)
-        .map(|(x, _)| x.y)
-        .fold(Real::NEG_INFINITY, Real::max)
-        + 0.5 * dp;
+    let top = common::fluid_top(p, dp);
     eprintln!("{} fluid particles, settled surface {top:.5} m (filled to {depth} m)", info.fluid);
-    let mut worst: Real = 0.0;
-    for b in 0..nbins {
-        let z = (b as Real + 0.5) * 2.0 * dp;
-        if z > top - 2.0 * h - dp || count[b] == 0 {
-            continue;
-        }
-        let exact = rho0 * g * (top - z);
-        let mean = sum[b] / count[b] as Real;
-        let err = (mean - exact).abs() / exact;
-        eprintln!("z = {z:.4} m: p = {mean:9.2} Pa, exact {exact:9.2} Pa, error {:.2}%", 100.0 * err);
-        worst = worst.max(err);
-    }
+    let worst = bins.worst_error(top, h, rho0, g);
     eprintln!("worst bin error {:.2}%, peak speed {speed_max:.4e} m/s", 100.0 * worst);
     assert!(worst < 0.03, "hydrostatic pressure error {:.2}% exceeds 3%", 100.0 * worst);
     let limit = 0.01 * (g * depth).sqrt();

@@ -34,3 +34,60 @@ pub fn sorted_ids<const D: usize>(p: &sph_core::ParticleSet<D>) -> Vec<(u64, u8)
     ids.sort_unstable();
     ids
 }
+
+/// Fluid pressure summed in horizontal bins of height 2 dp from the floor (z = 0), over the
+/// steps of an averaging window, and compared with rho0 g (top - z) below the surface layer.
+pub struct PressureBins {
+    dp: f64,
+    sum: Vec<f64>,
+    count: Vec<usize>,
+}
+
+impl PressureBins {
+    /// Bins of height 2 dp up to `depth`.
+    pub fn new(depth: f64, dp: f64) -> Self {
+        let n = (depth / (2.0 * dp)).round() as usize;
+        Self { dp, sum: vec![0.0; n], count: vec![0; n] }
+    }
+
+    /// Adds the pressure of every fluid particle of `p` to its bin.
+    pub fn add(&mut self, p: &sph_core::ParticleSet<2>) {
+        let n = self.sum.len();
+        for ((x, &k), &pr) in p.positions().iter().zip(p.kinds()).zip(p.pressures()) {
+            if k == sph_core::ParticleKind::Fluid {
+                let b = ((x.y / (2.0 * self.dp)).floor() as usize).min(n - 1);
+                self.sum[b] += pr;
+                self.count[b] += 1;
+            }
+        }
+    }
+
+    /// The worst relative error of the bin means against rho0 g (top - z), over the bins
+    /// below top - 2h - dp (the surface layer is left out); prints each bin.
+    pub fn worst_error(&self, top: f64, h: f64, rho0: f64, g: f64) -> f64 {
+        let mut worst: f64 = 0.0;
+        for b in 0..self.sum.len() {
+            let z = (b as f64 + 0.5) * 2.0 * self.dp;
+            if z > top - 2.0 * h - self.dp || self.count[b] == 0 {
+                continue;
+            }
+            let exact = rho0 * g * (top - z);
+            let mean = self.sum[b] / self.count[b] as f64;
+            let err = (mean - exact).abs() / exact;
+            eprintln!("z = {z:.4} m: p = {mean:9.2} Pa, exact {exact:9.2} Pa, error {:.2}%", 100.0 * err);
+            worst = worst.max(err);
+        }
+        worst
+    }
+}
+
+/// The height of the fluid's top: the largest fluid z plus dp/2.
+pub fn fluid_top(p: &sph_core::ParticleSet<2>, dp: f64) -> f64 {
+    p.positions()
+        .iter()
+        .zip(p.kinds())
+        .filter(|(_, &k)| k == sph_core::ParticleKind::Fluid)
+        .map(|(x, _)| x.y)
+        .fold(f64::NEG_INFINITY, f64::max)
+        + 0.5 * dp
+}

@@ -1,0 +1,191 @@
+//! Variable resolution (crate sph-refine): a split in a lattice against the stencil's
+//! predicted density error, and still water with a refined band across the tank.
+
+mod common;
+
+use sph_cases::build;
+use sph_cases::case::Case;
+use sph_core::{NewParticle, ParticleKind, ParticleSet, Real, Vector};
+use sph_kernels::{Kernel, WendlandC2};
+use sph_neighbours::{CellList, NeighbourSearch};
+use sph_refine::optimise::{lattice_error, level_stencil, Split};
+use sph_refine::{BoxRegion, Pattern, Refinement, RefinementParams, Refiner};
+
+/// One parent of a uniform lattice split with the level stencil of each 2D pattern: the
+/// summation density at the daughters, computed here from the particle set with a cell list,
+/// must equal the optimiser's prediction for the same split (both are the same sums, done by
+/// different code: a daughter put in the wrong place, with the wrong mass or the wrong h
+/// changes it by more than the 1e-9 allowed). And the prediction itself is what the stencil
+/// table of docs/refinement.md lists.
+#[test]
+fn one_split_in_a_lattice_has_the_predicted_density_error_at_its_daughters() {
+    let (dp, h_over_dp) = (0.01, 1.5);
+    let h = h_over_dp * dp;
+    let k = WendlandC2;
+    for pattern in [Pattern::Hexagon, Pattern::Square] {
+        let (stencil, _) = level_stencil::<2, _>(k, pattern, h_over_dp);
+        let predicted = lattice_error::<2, _>(k, &stencil, h_over_dp, Split::One);
+        let n = 21;
+        let mut p = ParticleSet::<2>::new();
+        for c in 0..n * n {
+            let x = Vector::<2>::new((c % n) as Real * dp, (c / n) as Real * dp);
+            p.push(NewParticle {
+                position: x,
+                velocity: Vector::<2>::zeros(),
+                mass: 1000.0 * dp * dp,
+                density: 1000.0,
+                pressure: 0.0,
+                smoothing_length: h,
+                kind: ParticleKind::Fluid,
+            });
+        }
+        let centre = Vector::<2>::new(10.0 * dp, 10.0 * dp);
+        let region =
+            BoxRegion { min: centre.add_scalar(-0.1 * dp), max: centre.add_scalar(0.1 * dp), level: 1 };
+        let params = RefinementParams { stencil, dp, h, every: 1, merge: false };
+        let mut r = Refinement::new(k, params, vec![Box::new(region)]).unwrap();
+        let ledger = r.initialise(&mut p).unwrap();
+        assert_eq!(ledger.splits, 1);
+        // The split sets the daughters' h; the smoothed h field must not change it here (the
+        // prediction uses alpha h): put the lattice's h back where smoothing moved it.
+        let level = p.scalar(p.scalar_field(sph_refine::LEVEL).unwrap()).to_vec();
+        let hs: Vec<Real> = level.iter().map(|&l| if l > 0.0 { stencil.alpha * h } else { h }).collect();
+        let lattice_density: Real = {
+            let (x, m) = (p.positions(), p.masses());
+            let far =
+                (0..p.len()).find(|&i| (x[i] - Vector::<2>::new(3.0 * dp, 3.0 * dp)).norm() < 1e-9).unwrap();
+            (0..p.len())
+                .filter(|&j| level[j] == 0.0)
+                .map(|j| m[j] * Kernel::<2>::value(&k, (x[far] - x[j]).norm(), h))
+                .sum::<Real>()
+        };
+        let mut cells = CellList::new();
+        cells.update(p.positions(), 2.0 * h).unwrap();
+        let (x, m) = (p.positions(), p.masses());
+        let mut worst: Real = 0.0;
+        for a in (0..p.len()).filter(|&i| level[i] > 0.0) {
+            let mut rho = m[a] * Kernel::<2>::value(&k, 0.0, hs[a]);
+            cells.for_each_neighbour(x, a, |j, _, r2| {
+                rho += m[j] * Kernel::<2>::value(&k, r2.sqrt(), 0.5 * (hs[a] + hs[j]));
+            });
+            let e = rho / lattice_density - 1.0;
+            if e.abs() > worst.abs() {
+                worst = e;
+            }
+        }
+        eprintln!(
+            "{}: eps {:.4}, alpha {:.4}: density error at the daughters {:+.3}% (predicted {:+.3}%)",
+            pattern.name(),
+            stencil.eps,
+            stencil.alpha,
+            100.0 * worst,
+            100.0 * predicted.daughter_max
+        );
+        assert!(
+            (worst - predicted.daughter_max).abs() < 1e-9,
+            "{}: {worst} against the prediction {}",
+            pattern.name(),
+            predicted.daughter_max
+        );
+    }
+}
+
+/// The still tank of cases/still_water_2d.ron with a band of level 1 (square pattern, dp/2)
+/// across it from z = 0.06 to 0.12 m. The bounds are the issue's: the pressure, averaged over
+/// the last 0.2 s, within 3% of hydrostatic in every bin below the surface layer (as in
+/// tests/still_water.rs); the peak speed at t = 1 s below 1% of sqrt(gH); no two fluid
+/// particles closer than half the smaller one's spacing (a clump); every particle accounted
+/// for by the refinement ledger. The uniform test bounds the peak speed over the whole last
+/// 0.2 s; here that maximum is also printed, and is not bounded: a coarse particle that
+/// drifts across the band's edge splits alone, and its daughters, overlapping the fine
+/// neighbours, send a pulse of about 3% of sqrt(gH) (docs/refinement.md).
+#[test]
+fn still_water_with_a_refined_band_stays_hydrostatic_and_at_rest() {
+    let mut case: Case = common::case("still_water_2d.ron");
+    let set = sph_cases::overrides::parse_assignment(
+        "refinement=Some((pattern: Square, regions: [Box(min: [0.0, 0.06], max: [0.4, 0.12], level: 1)]))",
+    )
+    .unwrap();
+    case = sph_cases::overrides::apply(&case, &[set]).unwrap();
+    let (mut solver, _) = build::solver::<2>(&case).unwrap();
+    let (rho0, g, dp, h) = (case.rho0, case.gravity_magnitude(), case.dp, case.h());
+    let depth = case.geometry.fluid[0].max[1];
+    let start = solver.particles().len() as i64 - solver.refined().net();
+    let (t_end, t_avg) = (case.end_time, case.end_time - 0.2);
+    let mut bins = common::PressureBins::new(depth, dp);
+    let mut speed_max: Real = 0.0;
+    let peak = |p: &ParticleSet<2>| {
+        p.velocities()
+            .iter()
+            .zip(p.kinds())
+            .filter(|(_, &k)| k == ParticleKind::Fluid)
+            .map(|(v, _)| v.norm())
+            .fold(0.0, Real::max)
+    };
+    while solver.time() < t_end {
+        solver.step().unwrap();
+        if solver.time() < t_avg {
+            continue;
+        }
+        let p = solver.particles();
+        bins.add(p);
+        speed_max = speed_max.max(peak(p));
+    }
+    let p = solver.particles();
+    let speed_end = peak(p);
+    let books = solver.refined();
+    eprintln!("refinement: {books:?}");
+    assert_eq!(p.len() as i64, start + books.net(), "particles not accounted for by the ledger");
+    assert!((books.mass_created - books.mass_removed).abs() < 1e-12 * books.mass_removed);
+    let fluid_top = common::fluid_top(p, dp);
+    let worst = bins.worst_error(fluid_top, h, rho0, g);
+    // Clumps: the closest fluid pair against half the local spacing.
+    let spacing: Vec<Real> = p.masses().iter().zip(p.densities()).map(|(m, r)| (m / r).sqrt()).collect();
+    let mut cells = CellList::new();
+    cells.update(p.positions(), dp).unwrap();
+    let mut closest: Real = Real::INFINITY;
+    for i in (0..p.len()).filter(|&i| p.kinds()[i] == ParticleKind::Fluid) {
+        cells.for_each_neighbour(p.positions(), i, |j, _, r2| {
+            if p.kinds()[j] == ParticleKind::Fluid {
+                closest = closest.min(r2.sqrt() / spacing[i].min(spacing[j]));
+            }
+        });
+    }
+    let limit = 0.01 * (g * depth).sqrt();
+    eprintln!(
+        "worst bin error {:.2}%, peak speed at t = {:.3} s {speed_end:.4e} m/s (limit {limit:.4e}), \
+         largest over the last 0.2 s {speed_max:.4e} m/s, closest pair {closest:.3} of the spacing",
+        100.0 * worst,
+        solver.time()
+    );
+    assert!(worst < 0.03, "hydrostatic pressure error {:.2}% exceeds 3%", 100.0 * worst);
+    assert!(speed_end < limit, "peak speed {speed_end} m/s at the end exceeds 1% of sqrt(gH) = {limit}");
+    assert!(closest > 0.5, "two fluid particles {closest:.3} of the local spacing apart");
+}
+
+/// The start-up Poiseuille channel of cases/poiseuille_2d.ron (Morris et al. 1997) with a
+/// finer level (square pattern, dp/2) in the quarter of the channel next to each wall, for
+/// the two wall models that meet the uniform run's bound: the L2 error of the velocity
+/// profile against the exact series at every sampled time within the same 2% (uniform, in
+/// docs/boundaries.md: 0.53-0.78% for mDBC, 0.64-0.90% for Adami). The walls stay at the
+/// coarse spacing, so the refined run is not more accurate than the uniform one; this checks
+/// that the level interfaces and the h ramp beside the walls cost no more than the bound.
+#[test]
+fn poiseuille_with_finer_levels_at_the_walls_stays_within_two_percent() {
+    use sph_cases::artefact;
+    use sph_cases::case::BoundaryName;
+    let mut case: Case = common::case("poiseuille_2d.ron");
+    let set = sph_cases::overrides::parse_assignment(
+        "refinement=Some((pattern: Square, merge: false, regions: [Box(min: [-1.0, -1.0], max: [1.0, 2.5e-4], level: 1), \
+         Box(min: [-1.0, 7.5e-4], max: [1.0, 2.0], level: 1)]))",
+    )
+    .unwrap();
+    case = sph_cases::overrides::apply(&case, &[set]).unwrap();
+    for model in [BoundaryName::Mdbc, BoundaryName::Adami] {
+        let errors = artefact::run_channel(&artefact::with_boundary(&case, model)).expect("channel runs");
+        for (t, e) in artefact::POISEUILLE_TIMES.iter().zip(errors) {
+            eprintln!("{}: t = {t} s: L2 error {:.2}%", model.as_str(), 100.0 * e);
+            assert!(e <= 0.02, "{}: L2 error {:.2}% at t = {t} s > 2%", model.as_str(), 100.0 * e);
+        }
+    }
+}
