@@ -164,6 +164,29 @@ fn bodies_are_checked() {
     let t = with("Cylinder(centre: [0.5, 0.1], radius: 0.02)");
     assert_names(&refused(&t), &["`geometry.bodies[0].centre[0]`", "0.5", "inside the tank"]);
     Case::from_ron(&with("Cylinder(centre: [0.2, 0.1], radius: 0.02)")).unwrap();
+    // A box is a 3D body; a cylinder or a foil a 2D one.
+    let t = with("Box(min: [0.1, 0.0], max: [0.2, 0.1])");
+    assert_names(&refused(&t), &["`geometry.bodies[0]`", "Box", "3D only"]);
+    let three = std::fs::read_to_string(common::root().join("cases/still_water_3d.ron")).unwrap();
+    let with3 = |b: &str| {
+        three.replace(
+            "tank_max: [0.1, 0.1, 0.1],",
+            &format!("tank_max: [0.1, 0.1, 0.1],\n        bodies: [{b}],"),
+        )
+    };
+    let t = with3("Cylinder(centre: [0.05, 0.05], radius: 0.02)");
+    assert_names(&refused(&t), &["`geometry.bodies[0]`", "2D only"]);
+    let t = with3("Box(min: [0.04, 0.04, 0.0], max: [0.06, 0.06])");
+    assert_names(&refused(&t), &["`geometry.bodies[0].max`", "3 components"]);
+    let t = with3("Box(min: [0.04, -0.01, 0.0], max: [0.06, 0.06, 0.08])");
+    assert_names(&refused(&t), &["`geometry.bodies[0].min[1]`", "-0.01", "inside the tank"]);
+    let t = with3("Box(min: [0.04, 0.04, 0.0], max: [0.12, 0.06, 0.08])");
+    assert_names(&refused(&t), &["`geometry.bodies[0].max[0]`", "0.12", "inside the tank"]);
+    let t = with3("Box(min: [0.04, 0.04, 0.0], max: [0.045, 0.06, 0.08])");
+    assert_names(&refused(&t), &["`geometry.bodies[0].max[0]`", "0.045", "at least dp"]);
+    let t = with3("Box(min: [0.04, 0.04, 0.0], max: [0.06, NaN, 0.08])");
+    assert_names(&refused(&t), &["`geometry.bodies[0].max`", "NaN", "finite"]);
+    Case::from_ron(&with3("Box(min: [0.04, 0.04, 0.0], max: [0.06, 0.06, 0.15])")).unwrap();
 }
 
 fn current() -> String {

@@ -1,5 +1,6 @@
 //! One full time step of the DualSPHysics-style 2D dam break (cases/bench_dam_break_2d.ron,
-//! about 23,000 particles at dp = 0.01 m), after 50 warm-up steps so the flow has started.
+//! about 24,000 particles at dp = 0.01 m) and of the 3D one (cases/bench_dam_break_3d.ron,
+//! about 34,000 particles at dp = 0.02 m), each after 50 warm-up steps so the flow has started.
 //!
 //! `cargo bench -p sph-cases --bench dam_break_step`
 
@@ -18,6 +19,18 @@ fn bench(c: &mut Criterion) {
     group.sample_size(30);
     group.throughput(Throughput::Elements((info.fluid + info.boundary) as u64));
     group.bench_function("verlet_step_dp_0.01", |b| b.iter(|| solver.step().expect("step")));
+    group.finish();
+
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/bench_dam_break_3d.ron");
+    let case = Case::from_file(&path).expect("bench case");
+    let (mut solver, info) = build::solver::<3>(&case).expect("build");
+    for _ in 0..50 {
+        solver.step().expect("warm-up step");
+    }
+    let mut group = c.benchmark_group("dam_break_3d");
+    group.sample_size(20);
+    group.throughput(Throughput::Elements((info.fluid + info.boundary) as u64));
+    group.bench_function("verlet_step_dp_0.02", |b| b.iter(|| solver.step().expect("step")));
     group.finish();
 }
 

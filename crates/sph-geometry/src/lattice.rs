@@ -185,3 +185,86 @@ mod tests {
         assert!((m - Vector::<2>::new(0.0, 0.1)).norm() < 1e-12);
     }
 }
+
+/// Wall particles of a solid box body [min, max] (m) standing in a tank with inner corners
+/// `tank_min`, `tank_max`: the lattice points of the box (the tank's lattice when the box's
+/// corners lie on it) within `layers` dp of a wetted face, each with its mirror vector (m)
+/// through the nearest wetted face. A face that lies on or beyond a tank wall (the foot of a
+/// column on the floor) is not wetted: particles near it are kept only for the other faces.
+/// For a tank with an open top pass infinity as the top of `tank_max`. Returns nothing when
+/// no face is wetted.
+pub fn box_body<const D: usize>(
+    min: &Vector<D>,
+    max: &Vector<D>,
+    tank_min: &Vector<D>,
+    tank_max: &Vector<D>,
+    dp: Real,
+    layers: usize,
+) -> Vec<(Vector<D>, Vector<D>)> {
+    let tol = 1e-6 * dp;
+    // Wetted faces: (axis, side 0 low / 1 high).
+    let wet: Vec<(usize, usize)> = (0..D)
+        .flat_map(|k| [(k, 0), (k, 1)])
+        .filter(|&(k, s)| if s == 0 { min[k] > tank_min[k] + tol } else { max[k] < tank_max[k] - tol })
+        .collect();
+    let reach = layers as Real * dp;
+    fill_box(min, max, dp)
+        .into_iter()
+        .filter_map(|x| {
+            let (k, s, d) = wet
+                .iter()
+                .map(|&(k, s)| (k, s, if s == 0 { x[k] - min[k] } else { max[k] - x[k] }))
+                .min_by(|a, b| a.2.total_cmp(&b.2))?;
+            (d < reach).then(|| {
+                let mut m = Vector::<D>::zeros();
+                m[k] = if s == 0 { -2.0 * d } else { 2.0 * d };
+                (x, m)
+            })
+        })
+        .collect()
+}
+
+/// The number of particles [`box_body`] lays, without laying them beyond a count of the box's
+/// lattice (an upper bound: every point of the box); `None` when it overflows.
+pub fn box_body_estimate<const D: usize>(min: &Vector<D>, max: &Vector<D>, dp: Real) -> Option<usize> {
+    box_points(min, max, dp)
+}
+
+#[cfg(test)]
+mod box_body_tests {
+    use super::*;
+
+    #[test]
+    fn a_column_on_the_floor_has_layers_behind_its_wetted_faces_only() {
+        // A 0.12 x 0.12 x 0.44 column on the floor of a 1.6 x 0.67 x 0.4 tank, dp = 0.02, 2 layers.
+        let (lo, hi) = (Vector::<3>::new(0.9, 0.24, 0.0), Vector::<3>::new(1.02, 0.36, 0.44));
+        // Open top: the column's top face stays wetted though it rises above 0.4 m.
+        let (tlo, thi) = (Vector::<3>::new(0.0, 0.0, 0.0), Vector::<3>::new(1.6, 0.67, Real::INFINITY));
+        let p = box_body(&lo, &hi, &tlo, &thi, 0.02, 2);
+        // 6 x 6 points per level, the 2 x 2 core is more than 2 dp from the four sides; the top
+        // face (wetted: the column rises above the tank's open top) keeps the core of the top
+        // two levels. 22 levels of 0.02 m; none mirrors through the floor.
+        let levels = 22;
+        assert_eq!(p.len(), levels * (36 - 4) + 2 * 4);
+        for (x, m) in &p {
+            // Every mirror is normal to a face and points out of the box by twice the depth.
+            let image = x + m;
+            let outside = (0..3).any(|k| image[k] < lo[k] - 1e-12 || image[k] > hi[k] + 1e-12);
+            assert!(outside, "{x:?} mirrors to {image:?}, inside the box");
+            assert_eq!(m.iter().filter(|c| **c != 0.0).count(), 1);
+            assert!(m[2] <= 0.0 || x[2] > 0.4, "no mirror through the floor: {x:?} {m:?}");
+            assert!(m.norm() < 2.0 * 2.0 * 0.02);
+        }
+        // A box filling the tank's width has no wetted face across y.
+        let wide = box_body(
+            &Vector::<3>::new(0.9, 0.0, 0.0),
+            &Vector::<3>::new(1.02, 0.67, 0.1),
+            &tlo,
+            &thi,
+            0.02,
+            3,
+        );
+        assert!(wide.iter().all(|(_, m)| m[1] == 0.0));
+        assert!(box_body_estimate(&lo, &hi, 0.02).unwrap() >= p.len());
+    }
+}

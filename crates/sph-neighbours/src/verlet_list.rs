@@ -13,6 +13,7 @@
 use crate::{CellList, NeighbourError, NeighbourSearch};
 use rayon::prelude::*;
 use sph_core::{Periodicity, Real, Vector};
+use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Particles per task when the list is built in parallel.
 const BLOCK: usize = 512;
@@ -45,6 +46,9 @@ pub struct VerletList<const D: usize> {
     /// uniform-radius build).
     reference_h: Vec<Real>,
     kappa: Real,
+    /// Which particles were passive at the last build (empty: none). A passive particle's row
+    /// holds only its active neighbours.
+    passive: Vec<bool>,
 }
 
 impl<const D: usize> Default for VerletList<D> {
@@ -63,6 +67,7 @@ impl<const D: usize> Default for VerletList<D> {
             entry_limit: u32::MAX as usize,
             reference_h: Vec::new(),
             kappa: 0.0,
+            passive: Vec::new(),
         }
     }
 }
@@ -90,11 +95,38 @@ impl<const D: usize> VerletList<D> {
         radius: Real,
         generation: u64,
     ) -> Result<bool, NeighbourError> {
-        let stale = self.is_stale(positions, radius, generation);
+        self.update_with_passive(positions, radius, generation, &[])
+    }
+
+    /// [`VerletList::update`] with passive particles: the row of a particle with `passive[i]`
+    /// (a fixed wall particle, whose sums need only the fluid) holds only its active
+    /// neighbours, so no pair of two passive particles is stored; active rows hold every
+    /// neighbour. An empty `passive` makes every particle active. A change of the passive set
+    /// forces a rebuild.
+    pub fn update_with_passive(
+        &mut self,
+        positions: &[Vector<D>],
+        radius: Real,
+        generation: u64,
+        passive: &[bool],
+    ) -> Result<bool, NeighbourError> {
+        check_passive(positions, passive);
+        let stale = self.is_stale(positions, radius, generation) || self.passive_changed(passive);
         if stale {
+            self.set_passive(passive);
             self.rebuild(positions, radius, generation)?;
         }
         Ok(stale)
+    }
+
+    /// Whether `passive` differs from the passive set of the last build.
+    fn passive_changed(&self, passive: &[bool]) -> bool {
+        self.passive.as_slice() != passive
+    }
+
+    fn set_passive(&mut self, passive: &[bool]) {
+        self.passive.clear();
+        self.passive.extend_from_slice(passive);
     }
 
     /// Whether the last build no longer serves `positions` for `radius`: the structure or the
@@ -122,7 +154,21 @@ impl<const D: usize> VerletList<D> {
         kappa: Real,
         generation: u64,
     ) -> Result<bool, NeighbourError> {
+        self.update_variable_h_with_passive(positions, hs, kappa, generation, &[])
+    }
+
+    /// [`VerletList::update_variable_h`] with passive particles, as
+    /// [`VerletList::update_with_passive`] has them.
+    pub fn update_variable_h_with_passive(
+        &mut self,
+        positions: &[Vector<D>],
+        hs: &[Real],
+        kappa: Real,
+        generation: u64,
+        passive: &[bool],
+    ) -> Result<bool, NeighbourError> {
         assert_eq!(positions.len(), hs.len(), "one smoothing length per position");
+        check_passive(positions, passive);
         let (h_min, h_max) = hs
             .par_iter()
             .with_min_len(4096)
@@ -132,8 +178,9 @@ impl<const D: usize> VerletList<D> {
         let grown = self.reference_h.len() != hs.len()
             || kappa != self.kappa
             || hs.par_iter().zip(self.reference_h.par_iter()).with_min_len(4096).any(|(h, h0)| h > h0);
-        let stale = grown || self.is_stale(positions, radius, generation);
+        let stale = grown || self.is_stale(positions, radius, generation) || self.passive_changed(passive);
         if stale {
+            self.set_passive(passive);
             let skin = self.skin_fraction * kappa * if hs.is_empty() { 0.0 } else { h_min };
             self.build_rows(positions, radius, skin, generation, Some((hs, kappa)))?;
             self.reference_h.clear();
@@ -191,18 +238,39 @@ impl<const D: usize> VerletList<D> {
         let n = positions.len();
         self.offsets.resize(n + 1, 0);
         let cells = &self.cells;
-        let filter = variable.map(|(hs, kappa)| PairRadius { hs, kappa, skin });
+        let filter = RowFilter {
+            radius: variable.map(|(hs, kappa)| PairRadius { hs, kappa, skin }),
+            passive: &self.passive,
+        };
+        // Active rows by the cells; a passive row is the transpose of the active rows (the
+        // pair criterion is symmetric), so the cells are never searched around a passive
+        // particle: in a 3D tank that is most of the search. `incoming[j]` counts the active
+        // rows that hold passive j.
+        let passive = &self.passive[..];
+        let incoming: Vec<AtomicU32> =
+            if passive.is_empty() { Vec::new() } else { (0..n).map(|_| AtomicU32::new(0)).collect() };
         self.offsets[1..].par_iter_mut().with_min_len(BLOCK).enumerate().for_each(|(i, c)| {
-            let count = match &filter {
-                None => cells.neighbour_count(positions, i),
-                Some(f) => {
-                    let mut k = 0;
-                    cells.for_each_neighbour(positions, i, |j, _, r2| k += usize::from(f.keeps(i, j, r2)));
-                    k
-                }
+            let count = if filter.is_trivial() {
+                cells.neighbour_count(positions, i)
+            } else if !passive.is_empty() && passive[i] {
+                0
+            } else {
+                let mut k = 0;
+                cells.for_each_neighbour(positions, i, |j, _, r2| {
+                    if filter.keeps(i, j, r2) {
+                        k += 1;
+                        if !passive.is_empty() && passive[j] {
+                            incoming[j].fetch_add(1, Ordering::Relaxed);
+                        }
+                    }
+                });
+                k
             };
             *c = count.min(u32::MAX as usize) as u32
         });
+        for (c, inc) in self.offsets[1..].iter_mut().zip(&incoming) {
+            *c = c.saturating_add(inc.load(Ordering::Relaxed));
+        }
         // The running sum in u64, so that a list too long for u32 offsets is an error, not a
         // wrap-around.
         let mut total: u64 = 0;
@@ -219,7 +287,10 @@ impl<const D: usize> VerletList<D> {
         }
         let total = total as usize;
         self.entries.resize(total, 0);
-        fill(cells, positions, &self.offsets, filter.as_ref(), 0, n, &mut self.entries);
+        fill(cells, positions, &self.offsets, &filter, 0, n, &mut self.entries);
+        if !passive.is_empty() {
+            transpose_into_passive_rows(passive, &self.offsets, &mut self.entries);
+        }
         self.reference.clear();
         self.reference.extend_from_slice(positions);
         self.radius = radius;
@@ -276,13 +347,57 @@ impl PairRadius<'_> {
     }
 }
 
-/// Fills the rows of particles `lo..hi` into `out` (which starts at entry `offsets[lo]`),
-/// splitting the work recursively so that each task owns a disjoint slice.
+/// Which candidates a row keeps: those within the pair's own radius (variable h), and none
+/// passive in a passive particle's row.
+struct RowFilter<'a> {
+    radius: Option<PairRadius<'a>>,
+    passive: &'a [bool],
+}
+
+impl RowFilter<'_> {
+    /// Whether every candidate within the cell list's radius is kept.
+    fn is_trivial(&self) -> bool {
+        self.radius.is_none() && self.passive.is_empty()
+    }
+
+    #[inline]
+    fn keeps(&self, i: usize, j: usize, r2: Real) -> bool {
+        let active = self.passive.is_empty() || !(self.passive[i] && self.passive[j]);
+        active && self.radius.as_ref().is_none_or(|f| f.keeps(i, j, r2))
+    }
+}
+
+/// Panics unless `passive` is empty or has one flag per position (a caller's bug).
+fn check_passive<const D: usize>(positions: &[Vector<D>], passive: &[bool]) {
+    assert!(passive.is_empty() || passive.len() == positions.len(), "one passive flag per position, or none");
+}
+
+/// Fills every passive row with the active particles whose rows hold it, in ascending order
+/// (so the row does not depend on the thread count), from the active rows already filled.
+fn transpose_into_passive_rows(passive: &[bool], offsets: &[u32], entries: &mut [u32]) {
+    let mut cursor: Vec<u32> = offsets[..offsets.len() - 1].to_vec();
+    for i in 0..passive.len() {
+        if passive[i] {
+            continue;
+        }
+        for e in offsets[i] as usize..offsets[i + 1] as usize {
+            let j = entries[e] as usize;
+            if passive[j] {
+                entries[cursor[j] as usize] = i as u32;
+                cursor[j] += 1;
+            }
+        }
+    }
+}
+
+/// Fills the active rows of particles `lo..hi` into `out` (which starts at entry
+/// `offsets[lo]`), splitting the work recursively so that each task owns a disjoint slice;
+/// passive rows are left to [`transpose_into_passive_rows`].
 fn fill<const D: usize>(
     cells: &CellList<D>,
     positions: &[Vector<D>],
     offsets: &[u32],
-    filter: Option<&PairRadius<'_>>,
+    filter: &RowFilter<'_>,
     lo: usize,
     hi: usize,
     out: &mut [u32],
@@ -290,9 +405,12 @@ fn fill<const D: usize>(
     if hi - lo <= BLOCK {
         let base = offsets[lo] as usize;
         for (i, &start) in offsets.iter().enumerate().take(hi).skip(lo) {
+            if !filter.passive.is_empty() && filter.passive[i] {
+                continue;
+            }
             let mut k = start as usize - base;
             cells.for_each_neighbour(positions, i, |j, _, r2| {
-                if filter.is_none_or(|f| f.keeps(i, j, r2)) {
+                if filter.keeps(i, j, r2) {
                     out[k] = j as u32;
                     k += 1;
                 }
@@ -376,6 +494,50 @@ mod tests {
         // A structural change forces a rebuild.
         assert!(list.update(&x, radius, 8).unwrap());
         assert!(VerletList::<2>::new(-0.1).is_err());
+    }
+
+    #[test]
+    fn passive_rows_hold_only_active_neighbours_and_active_rows_hold_all() {
+        // A 20 x 20 lattice whose lower 8 rows are passive (a wall), the rest active (fluid).
+        let x: Vec<Vector<2>> =
+            (0..400).map(|k| Vector::<2>::new((k % 20) as Real * 0.01, (k / 20) as Real * 0.01)).collect();
+        let passive: Vec<bool> = (0..400).map(|k| k / 20 < 8).collect();
+        let radius = 0.026;
+        let mut plain = VerletList::new(0.1).unwrap();
+        plain.update(&x, radius, 1).unwrap();
+        let mut list = VerletList::new(0.1).unwrap();
+        assert!(list.update_with_passive(&x, radius, 1, &passive).unwrap());
+        for i in 0..x.len() {
+            let want: Vec<u32> = plain
+                .neighbours(i)
+                .iter()
+                .copied()
+                .filter(|&j| !(passive[i] && passive[j as usize]))
+                .collect();
+            if passive[i] {
+                // A passive row is the transpose of the active rows: the same set, ascending.
+                let mut sorted = want.clone();
+                sorted.sort_unstable();
+                assert_eq!(list.neighbours(i), &sorted[..], "row {i}");
+            } else {
+                assert_eq!(list.neighbours(i), &want[..], "row {i}");
+            }
+        }
+        // Every pair of an active and a passive particle is in both rows (the fluid sees the
+        // wall, the wall sees the fluid); a wall particle 3 rows deep sees no one.
+        let (wall, fluid) = (7 * 20 + 5, 8 * 20 + 5);
+        assert!(list.neighbours(wall).contains(&(fluid as u32)));
+        assert!(list.neighbours(fluid).contains(&(wall as u32)));
+        assert!(list.neighbours(4 * 20 + 5).is_empty());
+        // Unchanged: reused. Another passive set (or none): rebuilt, and all rows full again.
+        assert!(!list.update_with_passive(&x, radius, 1, &passive).unwrap());
+        assert!(list.update(&x, radius, 1).unwrap());
+        assert_eq!(list.entries(), plain.entries());
+        // The variable-h build keeps the same rule.
+        let hs = vec![0.013; 400];
+        assert!(list.update_variable_h_with_passive(&x, &hs, 2.0, 1, &passive).unwrap());
+        assert!(list.neighbours(4 * 20 + 5).is_empty());
+        assert!(list.neighbours(wall).contains(&(fluid as u32)));
     }
 
     #[test]

@@ -79,6 +79,9 @@ pub struct Wcsph<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffu
     loads: LoadSensor<D>,
     shifting: Option<Box<dyn Shifting<D, K>>>,
     shifts: Vec<Vector<D>>,
+    /// Wall particles, passive in the neighbour list: their rows hold only the fluid (and
+    /// buffer) neighbours, the only ones their sums use (fixed walls have no wall-wall term).
+    passive: Vec<bool>,
 }
 
 impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> std::fmt::Debug
@@ -119,6 +122,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
             loads: LoadSensor::default(),
             shifting: None,
             shifts: Vec::new(),
+            passive: Vec::new(),
         })
     }
 
@@ -149,16 +153,28 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
             self.sorter.update(particles.positions(), radius)?;
             particles.permute(self.sorter.cell_order())?;
         }
+        // Wall rows without wall neighbours: a wall particle's continuity sum (dynamic walls)
+        // and the load on it see only the fluid, and a wall-wall pair of fixed walls adds
+        // exactly zero to both. In 3D the walls outnumber the fluid and most of their pairs
+        // were wall-wall ones.
+        self.passive.clear();
+        self.passive.extend(particles.kinds().iter().map(|&k| k == ParticleKind::Boundary));
         // Uniform h: one radius (what every unrefined run does). Variable h (a refined run):
         // rows by each pair's own support, so fine particles do not carry the coarse radius.
         if h_min == h_max {
-            self.search.update(particles.positions(), radius, particles.generation())?;
+            self.search.update_with_passive(
+                particles.positions(),
+                radius,
+                particles.generation(),
+                &self.passive,
+            )?;
         } else {
-            self.search.update_variable_h(
+            self.search.update_variable_h_with_passive(
                 particles.positions(),
                 particles.smoothing_lengths(),
                 K::SUPPORT,
                 particles.generation(),
+                &self.passive,
             )?;
         }
         Ok(())

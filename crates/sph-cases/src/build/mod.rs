@@ -7,8 +7,8 @@ pub mod size;
 
 use crate::case::{to_vector, WallSlipName};
 use crate::case::{
-    BoundaryName, Case, DiffusionConfig, EosConfig, HydrostaticName, IntegratorConfig, KernelName,
-    OpenBoundaryConfig, ShiftingConfig, ViscosityConfig,
+    BodyConfig, BoundaryName, Case, DiffusionConfig, EosConfig, HydrostaticName, IntegratorConfig,
+    KernelName, OpenBoundaryConfig, ShiftingConfig, ViscosityConfig,
 };
 use crate::case::{BufferVelocityConfig, OpenKind, ZoneDensity};
 use crate::CaseError;
@@ -20,7 +20,7 @@ use sph_boundary::{
     Adami2012, BoundaryModel, DalrympleKnio2001, English2022, MonaghanKos1999, WallSlip, BODY, WALL_NORMAL,
 };
 use sph_core::{EquationOfState, LinearEos, NewParticle, ParticleKind, ParticleSet, Real, Tait, Vector};
-use sph_geometry::{body_particles, fill_box, tank_walls};
+use sph_geometry::{body_particles, box_body, fill_box, tank_walls};
 use sph_kernels::{CubicSpline, Kernel, QuinticSpline, WendlandC2};
 use sph_solver::diffusion::{
     DensityDiffusion, Fourtakas2019, HydrostaticReference, MolteniColagrossi2009, NoDiffusion,
@@ -89,10 +89,23 @@ pub fn particles<const D: usize>(
         Some(set.add_scalar_field(BODY).map_err(|e| CaseError::invalid("geometry", e, "-"))?)
     };
     let up = D - 1;
-    let shapes = case.body_shapes()?;
+    // Outlines in 2D; boxes (lower and upper corners) in 3D.
+    let shapes = if D == 2 { case.body_shapes()? } else { Vec::new() };
+    let boxes: Vec<(Vector<D>, Vector<D>)> = geo
+        .bodies
+        .iter()
+        .filter_map(|b| match b {
+            BodyConfig::Box { min, max } if D == 3 => Some((to_vector::<D>(min), to_vector::<D>(max))),
+            _ => None,
+        })
+        .collect();
     let in_body = |x: &Vector<D>| {
-        let x2 = Vector::<2>::new(x[0], x[1]);
-        shapes.iter().any(|s| s.signed_distance(&x2) < 0.5 * dp)
+        if D == 2 {
+            let x2 = Vector::<2>::new(x[0], x[1]);
+            shapes.iter().any(|s| s.signed_distance(&x2) < 0.5 * dp)
+        } else {
+            boxes.iter().any(|(lo, hi)| (0..D).all(|k| x[k] > lo[k] - 0.5 * dp && x[k] < hi[k] + 0.5 * dp))
+        }
     };
     for block in &geo.fluid {
         let (lo, hi) = (to_vector::<D>(&block.min), to_vector::<D>(&block.max));
@@ -109,7 +122,7 @@ pub fn particles<const D: usize>(
             if block.surface.is_some() {
                 x[up] = floor + (x[up] - floor) * scale;
             }
-            if D == 2 && in_body(&x) {
+            if in_body(&x) {
                 continue;
             }
             let p = block.pressure + case.rho0 * g * (top - x[up]);
@@ -144,6 +157,18 @@ pub fn particles<const D: usize>(
         .into_iter()
         .map(|(x, m)| (x, m, 0.0))
         .collect();
+    if D == 3 {
+        // The tank's top is no wall when it is open: a box's top face above it stays wetted.
+        let mut top = tmax;
+        if !geo.closed_top {
+            top[up] = Real::INFINITY;
+        }
+        for (b, (lo, hi)) in boxes.iter().enumerate() {
+            for (x, m) in box_body(lo, hi, &tmin, &top, dp, layers) {
+                walls.push((x, m, (b + 1) as Real));
+            }
+        }
+    }
     if D == 2 {
         for (b, shape) in shapes.iter().enumerate() {
             for (x, m) in body_particles(&**shape, dp, layers) {
@@ -342,9 +367,10 @@ fn finish<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>
     Ok(Physics { model: Box::new(model), open, refine, nu_equivalent: nu })
 }
 
-/// The point about which each body's moment is taken: a cylinder's centre, a foil's pivot.
+/// The point about which each body's moment is taken: a cylinder's centre, a foil's pivot, a
+/// box's centre.
 pub fn body_references<const D: usize>(case: &Case) -> Vec<Vector<D>> {
-    case.geometry.bodies.iter().map(|b| to_vector::<D>(b.reference_point())).collect()
+    case.geometry.bodies.iter().map(|b| to_vector::<D>(&b.reference_point())).collect()
 }
 
 /// The lattice points of an open boundary's opening, on its plane: across the tank on the

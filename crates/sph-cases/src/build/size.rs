@@ -2,10 +2,10 @@
 //! anything is allocated, so that a dp too small for the machine is a clear error with the
 //! count it would need, not an abort or a wrapped index.
 
-use crate::case::{to_vector, Case};
+use crate::case::{to_vector, BodyConfig, Case};
 use crate::CaseError;
 use sph_core::{Real, Vector};
-use sph_geometry::{body_particle_estimate, box_points, tank_wall_count};
+use sph_geometry::{body_particle_estimate, box_body_estimate, box_points, tank_wall_count};
 
 /// A lower bound of the memory a particle needs during a run, bytes: its columns and the
 /// integrator's history (2D about 130 B, 3D 160 B), the derivatives and pair factors (70 B,
@@ -63,9 +63,18 @@ pub fn count<const D: usize>(case: &Case) -> Result<ParticleCount, CaseError> {
     let layers = case.wall_layers();
     let mut walls = tank_wall_count(&min, &max, dp, layers, g.closed_top, case.open_ends::<D>())
         .ok_or_else(|| too_many("the tank walls"))? as u64;
-    for shape in case.body_shapes()? {
-        let n = body_particle_estimate(&*shape, dp, layers).ok_or_else(|| too_many("a body"))?;
-        walls = walls.saturating_add(n);
+    if D == 2 {
+        for shape in case.body_shapes()? {
+            let n = body_particle_estimate(&*shape, dp, layers).ok_or_else(|| too_many("a body"))?;
+            walls = walls.saturating_add(n);
+        }
+    }
+    for body in &g.bodies {
+        if let BodyConfig::Box { min, max } = body {
+            let n = box_body_estimate(&to_vector::<D>(min), &to_vector::<D>(max), dp)
+                .ok_or_else(|| too_many("a body"))?;
+            walls = walls.saturating_add(n as u64);
+        }
     }
     let mut buffers: u64 = 0;
     for zone in &g.open_boundaries {

@@ -52,11 +52,17 @@ impl Case {
         self.geometry.periodic.as_ref().is_some_and(|p| p.get(k).copied().unwrap_or(false))
     }
 
-    /// Layers of tank wall particles: as given, or enough to cover the kernel support.
+    /// Layers of wall particles: as given, or as many as the kernel's support needs. The
+    /// fluid particle nearest a wall sits dp/2 from its surface and reaches kappa h behind it
+    /// less dp/2; layer k (k = 1, 2, ...) fills the slab from (k - 1) dp to k dp behind the
+    /// surface, so ceil(kappa h / dp - 1/2) layers cover that reach (3 for Wendland C2 with
+    /// h = 1.41 dp, support 2.82 dp, and for the cubic spline with h = sqrt(3) dp, 3.46 dp,
+    /// where covering the support from the surface itself took a fourth layer that no fluid
+    /// particle at dp/2 or farther reaches).
     pub fn wall_layers(&self) -> usize {
         self.geometry
             .wall_layers
-            .unwrap_or_else(|| (self.kernel.support() * self.h_over_dp - 1e-9).ceil() as usize)
+            .unwrap_or_else(|| (self.kernel.support() * self.h_over_dp - 0.5 - 1e-9).ceil().max(1.0) as usize)
     }
 
     /// Layers of open boundary `zone`: as given, or the kernel support plus one.

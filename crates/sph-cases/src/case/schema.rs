@@ -384,7 +384,8 @@ pub struct Geometry {
     /// periodic.
     #[serde(default)]
     pub periodic: Option<Vec<bool>>,
-    /// Bodies made of wall particles inside the tank (2D only; default none).
+    /// Bodies made of wall particles inside the tank (cylinders and foils in 2D, boxes in 3D;
+    /// default none).
     #[serde(default)]
     pub bodies: Vec<BodyConfig>,
     /// Open boundaries: inlet and outlet buffer zones (default none). The tank has no wall at
@@ -420,6 +421,15 @@ pub enum BodyConfig {
         /// Chord fraction of the pivot along the chord line, in [0, 1] (0.5: mid-chord).
         pivot_chord_fraction: Real,
     },
+    /// A solid rectangular box (3D only), e.g. a column standing on the floor: wall layers
+    /// behind each face that does not lie on a tank wall. Corners on the tank's lattice (a
+    /// whole number of dp from `tank_min`) put its particles on the fluid's lattice.
+    Box {
+        /// Lower corner, m.
+        min: Vec<Real>,
+        /// Upper corner, m (the top may rise above an open tank's top).
+        max: Vec<Real>,
+    },
 }
 
 impl BodyConfig {
@@ -440,31 +450,39 @@ impl BodyConfig {
             BodyConfig::Naca { code, chord, angle_of_attack, pivot, pivot_chord_fraction } => Box::new(
                 Naca4::new(code, *chord, *angle_of_attack, point("pivot", pivot)?, *pivot_chord_fraction)?,
             ),
+            BodyConfig::Box { .. } => {
+                return Err(GeometryError::InvalidShape(
+                    "a Box body is a 3D solid and has no 2D outline".to_string(),
+                ))
+            }
         })
     }
 
-    /// The point about which the body's moment is taken: a cylinder's centre, a foil's pivot, m.
-    pub fn reference_point(&self) -> &[Real] {
+    /// The point about which the body's moment is taken: a cylinder's centre, a foil's pivot,
+    /// a box's centre, m.
+    pub fn reference_point(&self) -> Vec<Real> {
         match self {
-            BodyConfig::Cylinder { centre, .. } => centre,
-            BodyConfig::Naca { pivot, .. } => pivot,
+            BodyConfig::Cylinder { centre, .. } => centre.clone(),
+            BodyConfig::Naca { pivot, .. } => pivot.clone(),
+            BodyConfig::Box { min, max } => min.iter().zip(max).map(|(a, b)| 0.5 * (a + b)).collect(),
         }
     }
 
     /// The reference length of the body's force coefficients: a cylinder's diameter, a foil's
-    /// chord, m.
+    /// chord, a box's length along x, m.
     pub fn reference_length(&self) -> Real {
         match self {
             BodyConfig::Cylinder { radius, .. } => 2.0 * radius,
             BodyConfig::Naca { chord, .. } => *chord,
+            BodyConfig::Box { min, max } => max.first().zip(min.first()).map_or(0.0, |(b, a)| b - a),
         }
     }
 
-    /// The angle of attack, rad (0 for a cylinder).
+    /// The angle of attack, rad (0 for a cylinder or a box).
     pub fn angle_of_attack(&self) -> Real {
         match self {
             BodyConfig::Naca { angle_of_attack, .. } => angle_of_attack.to_radians(),
-            BodyConfig::Cylinder { .. } => 0.0,
+            BodyConfig::Cylinder { .. } | BodyConfig::Box { .. } => 0.0,
         }
     }
 }

@@ -288,8 +288,15 @@ impl Geometry {
 impl Validate for BodyConfig {
     fn validate(&self, case: &Case, field: &str) -> Result<(), CaseError> {
         let (d, g) = (case.dimension, &case.geometry);
+        if let BodyConfig::Box { min, max } = self {
+            return validate_box(case, field, min, max);
+        }
         if d != 2 {
-            return Err(CaseError::invalid(field, "a body", "bodies in 2D only"));
+            return Err(CaseError::invalid(
+                field,
+                "a Cylinder or Naca body",
+                "these bodies in 2D only (Box in 3D)",
+            ));
         }
         let inside = |name: &str, x: &[Real]| -> Result<(), CaseError> {
             let path = format!("{field}.{name}");
@@ -316,9 +323,50 @@ impl Validate for BodyConfig {
                 inside("pivot", pivot)?;
                 self.shape().map_err(|e| CaseError::invalid(field, "Naca", e.to_string()))?;
             }
+            BodyConfig::Box { .. } => {}
         }
         Ok(())
     }
+}
+
+/// A box body: 3D, corners with D finite components, at least dp along every axis, inside
+/// the tank (its top may rise above the tank's top).
+fn validate_box(case: &Case, field: &str, min: &[Real], max: &[Real]) -> Result<(), CaseError> {
+    let (d, g) = (case.dimension, &case.geometry);
+    if d != 3 {
+        return Err(CaseError::invalid(
+            field,
+            "a Box body",
+            "Box bodies in 3D only (Cylinder or Naca in 2D)",
+        ));
+    }
+    vector(&format!("{field}.min"), min, d)?;
+    vector(&format!("{field}.max"), max, d)?;
+    let eps = 1e-9 * case.dp;
+    for k in 0..d {
+        if min[k] < g.tank_min[k] - eps {
+            return Err(CaseError::invalid(
+                format!("{field}.min[{k}]"),
+                min[k],
+                format!("inside the tank: at least geometry.tank_min[{k}] = {}", g.tank_min[k]),
+            ));
+        }
+        if k + 1 < d && max[k] > g.tank_max[k] + eps {
+            return Err(CaseError::invalid(
+                format!("{field}.max[{k}]"),
+                max[k],
+                format!("inside the tank: at most geometry.tank_max[{k}] = {}", g.tank_max[k]),
+            ));
+        }
+        if max[k] - min[k] < case.dp - eps {
+            return Err(CaseError::invalid(
+                format!("{field}.max[{k}]"),
+                max[k],
+                format!("at least dp = {} above min[{k}] = {}", case.dp, min[k]),
+            ));
+        }
+    }
+    Ok(())
 }
 
 impl Validate for FluidBlock {
