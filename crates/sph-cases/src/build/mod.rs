@@ -20,7 +20,7 @@ use sph_boundary::{
     Adami2012, BoundaryModel, DalrympleKnio2001, English2022, MonaghanKos1999, WallSlip, BODY, WALL_NORMAL,
 };
 use sph_core::{EquationOfState, LinearEos, NewParticle, ParticleKind, ParticleSet, Real, Tait, Vector};
-use sph_geometry::{body_particles, box_body, fill_box, tank_walls};
+use sph_geometry::{body_particles, box_body, fill_box, tank_walls, Shape2};
 use sph_kernels::{CubicSpline, Kernel, QuinticSpline, WendlandC2};
 use sph_solver::diffusion::{
     DensityDiffusion, Fourtakas2019, HydrostaticReference, MolteniColagrossi2009, NoDiffusion,
@@ -91,20 +91,13 @@ pub fn particles<const D: usize>(
     let up = D - 1;
     // Outlines in 2D; boxes (lower and upper corners) in 3D.
     let shapes = if D == 2 { case.body_shapes()? } else { Vec::new() };
-    let boxes: Vec<(Vector<D>, Vector<D>)> = geo
-        .bodies
-        .iter()
-        .filter_map(|b| match b {
-            BodyConfig::Box { min, max } if D == 3 => Some((to_vector::<D>(min), to_vector::<D>(max))),
-            _ => None,
-        })
-        .collect();
+    let boxes = box_corners::<D>(case);
     let in_body = |x: &Vector<D>| {
         if D == 2 {
             let x2 = Vector::<2>::new(x[0], x[1]);
             shapes.iter().any(|s| s.signed_distance(&x2) < 0.5 * dp)
         } else {
-            boxes.iter().any(|(lo, hi)| (0..D).all(|k| x[k] > lo[k] - 0.5 * dp && x[k] < hi[k] + 0.5 * dp))
+            boxes.iter().any(|(_, lo, hi)| (0..D).all(|k| x[k] > lo[k] - 0.5 * dp && x[k] < hi[k] + 0.5 * dp))
         }
     };
     for block in &geo.fluid {
@@ -157,29 +150,7 @@ pub fn particles<const D: usize>(
         .into_iter()
         .map(|(x, m)| (x, m, 0.0))
         .collect();
-    if D == 3 {
-        // The tank's top is no wall when it is open: a box's top face above it stays wetted.
-        let mut top = tmax;
-        if !geo.closed_top {
-            top[up] = Real::INFINITY;
-        }
-        for (b, (lo, hi)) in boxes.iter().enumerate() {
-            for (x, m) in box_body(lo, hi, &tmin, &top, dp, layers) {
-                walls.push((x, m, (b + 1) as Real));
-            }
-        }
-    }
-    if D == 2 {
-        for (b, shape) in shapes.iter().enumerate() {
-            for (x, m) in body_particles(&**shape, dp, layers) {
-                walls.push((
-                    Vector::<D>::from_fn(|k, _| x[k]),
-                    Vector::<D>::from_fn(|k, _| m[k]),
-                    (b + 1) as Real,
-                ));
-            }
-        }
-    }
+    walls.extend(body_walls::<D>(case, &shapes, &boxes));
     for (x, mirror, body) in walls {
         let p = hydrostatic(&x);
         set.push(NewParticle {
@@ -198,6 +169,55 @@ pub fn particles<const D: usize>(
         }
     }
     Ok(set)
+}
+
+/// The lower and upper corners of every Box body of a 3D case, with its index in
+/// `geometry.bodies` (none in 2D).
+fn box_corners<const D: usize>(case: &Case) -> Vec<(usize, Vector<D>, Vector<D>)> {
+    case.geometry
+        .bodies
+        .iter()
+        .enumerate()
+        .filter_map(|(b, body)| match body {
+            BodyConfig::Box { min, max } if D == 3 => Some((b, to_vector::<D>(min), to_vector::<D>(max))),
+            _ => None,
+        })
+        .collect()
+}
+
+/// The wall particles of the bodies, each with its mirror vector and its body value b + 1:
+/// the layers of the 2D outlines `shapes`, or of the 3D `boxes`.
+fn body_walls<const D: usize>(
+    case: &Case,
+    shapes: &[Box<dyn Shape2>],
+    boxes: &[(usize, Vector<D>, Vector<D>)],
+) -> Vec<(Vector<D>, Vector<D>, Real)> {
+    let (dp, layers, geo) = (case.dp, case.wall_layers(), &case.geometry);
+    let mut walls = Vec::new();
+    if D == 3 {
+        let (tmin, mut top) = (to_vector::<D>(&geo.tank_min), to_vector::<D>(&geo.tank_max));
+        // The tank's top is no wall when it is open: a box's top face above it stays wetted.
+        if !geo.closed_top {
+            top[D - 1] = Real::INFINITY;
+        }
+        for (b, lo, hi) in boxes {
+            for (x, m) in box_body(lo, hi, &tmin, &top, dp, layers) {
+                walls.push((x, m, (b + 1) as Real));
+            }
+        }
+    }
+    if D == 2 {
+        for (b, shape) in shapes.iter().enumerate() {
+            for (x, m) in body_particles(&**shape, dp, layers) {
+                walls.push((
+                    Vector::<D>::from_fn(|k, _| x[k]),
+                    Vector::<D>::from_fn(|k, _| m[k]),
+                    (b + 1) as Real,
+                ));
+            }
+        }
+    }
+    walls
 }
 
 /// The domain a healthy run stays in: the tank and its walls, with `geometry.headroom` above
