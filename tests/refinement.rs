@@ -112,27 +112,9 @@ fn still_water_with_a_refined_band_stays_hydrostatic_and_at_rest() {
     let depth = case.geometry.fluid[0].max[1];
     let start = solver.particles().len() as i64 - solver.refined().net();
     let (t_end, t_avg) = (case.end_time, case.end_time - 0.2);
-    let mut bins = common::PressureBins::new(depth, dp);
-    let mut speed_max: Real = 0.0;
-    let peak = |p: &ParticleSet<2>| {
-        p.velocities()
-            .iter()
-            .zip(p.kinds())
-            .filter(|(_, &k)| k == ParticleKind::Fluid)
-            .map(|(v, _)| v.norm())
-            .fold(0.0, Real::max)
-    };
-    while solver.time() < t_end {
-        solver.step().unwrap();
-        if solver.time() < t_avg {
-            continue;
-        }
-        let p = solver.particles();
-        bins.add(p);
-        speed_max = speed_max.max(peak(p));
-    }
+    let (bins, speed_max) = common::settle_and_average(&mut solver, depth, dp, t_end, t_avg);
     let p = solver.particles();
-    let speed_end = peak(p);
+    let speed_end = sph_analysis::summary::summary(p).speed_max;
     let books = solver.refined();
     eprintln!("refinement: {books:?}");
     assert_eq!(p.len() as i64, start + books.net(), "particles not accounted for by the ledger");

@@ -4,9 +4,8 @@
 
 mod common;
 
-use sph_analysis::summary::summary;
 use sph_cases::build;
-use sph_core::{ParticleKind, Real};
+use sph_core::ParticleKind;
 
 #[test]
 fn still_water_stays_hydrostatic_and_at_rest() {
@@ -18,17 +17,7 @@ fn still_water_stays_hydrostatic_and_at_rest() {
     let width = case.geometry.tank_max[0];
     // Settle, then average the pressure over the last 0.2 s to remove acoustic ripples.
     let (t_end, t_avg) = (case.end_time, case.end_time - 0.2);
-    let mut bins = common::PressureBins::new(depth, dp);
-    let mut speed_max: Real = 0.0;
-    while solver.time() < t_end {
-        solver.step().unwrap();
-        if solver.time() < t_avg {
-            continue;
-        }
-        let p = solver.particles();
-        bins.add(p);
-        speed_max = speed_max.max(summary(p).speed_max);
-    }
+    let (bins, speed_max) = common::settle_and_average(&mut solver, depth, dp, t_end, t_avg);
     let p = solver.particles();
     // No particle lost, duplicated or mixed up by the reordering: the ids are those of the start.
     assert_eq!(common::sorted_ids(p), ids0, "the particles at the end are not those of the start");

@@ -91,3 +91,26 @@ pub fn fluid_top(p: &sph_core::ParticleSet<2>, dp: f64) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
         + 0.5 * dp
 }
+
+/// Steps `solver` to `t_end` and, from `t_avg` on, adds every state to pressure bins over
+/// `depth` (bins of `dp`) and keeps the largest fluid speed, m/s.
+pub fn settle_and_average(
+    solver: &mut sph_solver::Solver<2>,
+    depth: f64,
+    dp: f64,
+    t_end: f64,
+    t_avg: f64,
+) -> (PressureBins, f64) {
+    let mut bins = PressureBins::new(depth, dp);
+    let mut speed_max: f64 = 0.0;
+    while solver.time() < t_end {
+        solver.step().unwrap();
+        if solver.time() < t_avg {
+            continue;
+        }
+        let p = solver.particles();
+        bins.add(p);
+        speed_max = speed_max.max(sph_analysis::summary::summary(p).speed_max);
+    }
+    (bins, speed_max)
+}

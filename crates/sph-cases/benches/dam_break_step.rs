@@ -8,30 +8,24 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use sph_cases::{build, case::Case};
 use std::path::Path;
 
-fn bench(c: &mut Criterion) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/bench_dam_break_2d.ron");
+/// One step of `file` (a case of dimension D), after 50 warm-up steps, as `group/name`.
+fn step<const D: usize>(c: &mut Criterion, file: &str, group: &str, name: &str, samples: usize) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases").join(file);
     let case = Case::from_file(&path).expect("bench case");
-    let (mut solver, info) = build::solver::<2>(&case).expect("build");
+    let (mut solver, info) = build::solver::<D>(&case).expect("build");
     for _ in 0..50 {
         solver.step().expect("warm-up step");
     }
-    let mut group = c.benchmark_group("dam_break_2d");
-    group.sample_size(30);
+    let mut group = c.benchmark_group(group);
+    group.sample_size(samples);
     group.throughput(Throughput::Elements((info.fluid + info.boundary) as u64));
-    group.bench_function("verlet_step_dp_0.01", |b| b.iter(|| solver.step().expect("step")));
+    group.bench_function(name, |b| b.iter(|| solver.step().expect("step")));
     group.finish();
+}
 
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/bench_dam_break_3d.ron");
-    let case = Case::from_file(&path).expect("bench case");
-    let (mut solver, info) = build::solver::<3>(&case).expect("build");
-    for _ in 0..50 {
-        solver.step().expect("warm-up step");
-    }
-    let mut group = c.benchmark_group("dam_break_3d");
-    group.sample_size(20);
-    group.throughput(Throughput::Elements((info.fluid + info.boundary) as u64));
-    group.bench_function("verlet_step_dp_0.02", |b| b.iter(|| solver.step().expect("step")));
-    group.finish();
+fn bench(c: &mut Criterion) {
+    step::<2>(c, "bench_dam_break_2d.ron", "dam_break_2d", "verlet_step_dp_0.01", 30);
+    step::<3>(c, "bench_dam_break_3d.ron", "dam_break_3d", "verlet_step_dp_0.02", 20);
 }
 
 criterion_group!(benches, bench);

@@ -224,12 +224,6 @@ pub fn box_body<const D: usize>(
         .collect()
 }
 
-/// The number of particles [`box_body`] lays, without laying them beyond a count of the box's
-/// lattice (an upper bound: every point of the box); `None` when it overflows.
-pub fn box_body_estimate<const D: usize>(min: &Vector<D>, max: &Vector<D>, dp: Real) -> Option<usize> {
-    box_points(min, max, dp)
-}
-
 #[cfg(test)]
 mod box_body_tests {
     use super::*;
@@ -265,6 +259,7 @@ mod box_body_tests {
             3,
         );
         assert!(wide.iter().all(|(_, m)| m[1] == 0.0));
-        assert!(box_body_estimate(&lo, &hi, 0.02).unwrap() >= p.len());
+        // The box's lattice count bounds what it lays (the build's size estimate).
+        assert!(box_points(&lo, &hi, 0.02).unwrap() >= p.len());
     }
 }

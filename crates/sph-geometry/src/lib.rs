@@ -22,7 +22,7 @@ mod shape;
 
 pub use body_layers::{body_particle_estimate, body_particles};
 pub use circle::Circle;
-pub use lattice::{box_body, box_body_estimate, box_points, fill_box, tank_wall_count, tank_walls};
+pub use lattice::{box_body, box_points, fill_box, tank_wall_count, tank_walls};
 pub use naca4::Naca4;
 pub use polygon::{polygon_area, polygon_signed_distance};
 pub use shape::{Shape2, SurfaceSample};

@@ -5,7 +5,7 @@
 use crate::case::{to_vector, BodyConfig, Case};
 use crate::CaseError;
 use sph_core::{Real, Vector};
-use sph_geometry::{body_particle_estimate, box_body_estimate, box_points, tank_wall_count};
+use sph_geometry::{body_particle_estimate, box_points, tank_wall_count};
 
 /// A lower bound of the memory a particle needs during a run, bytes: its columns and the
 /// integrator's history (2D about 130 B, 3D 160 B), the derivatives and pair factors (70 B,
@@ -71,7 +71,7 @@ pub fn count<const D: usize>(case: &Case) -> Result<ParticleCount, CaseError> {
     }
     for body in &g.bodies {
         if let BodyConfig::Box { min, max } = body {
-            let n = box_body_estimate(&to_vector::<D>(min), &to_vector::<D>(max), dp)
+            let n = box_points(&to_vector::<D>(min), &to_vector::<D>(max), dp)
                 .ok_or_else(|| too_many("a body"))?;
             walls = walls.saturating_add(n as u64);
         }
