@@ -28,6 +28,14 @@ pub enum CoreError {
     /// A named extra field was requested that does not exist, or was added twice.
     #[error("extra field `{0}`: {1}")]
     Field(String, &'static str),
+    /// A saved state (a checkpoint) lacks a record or holds one of the wrong type or size.
+    #[error("saved state `{key}` {problem}")]
+    State {
+        /// The record's key.
+        key: String,
+        /// What is wrong with it.
+        problem: String,
+    },
 }
 
 /// Result alias of the core crate.

@@ -10,6 +10,7 @@ pub mod eos;
 pub mod error;
 pub mod particles;
 pub mod periodicity;
+pub mod state;
 #[cfg(feature = "strategies")]
 pub mod strategies;
 
@@ -17,6 +18,7 @@ pub use eos::{EquationOfState, LinearEos, Tait};
 pub use error::{CoreError, Result};
 pub use particles::{FieldHandle, NewParticle, ParticleId, ParticleKind, ParticleSet};
 pub use periodicity::Periodicity;
+pub use state::{Record, State};
 
 /// The floating-point type of every physical quantity.
 pub type Real = f64;

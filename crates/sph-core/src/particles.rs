@@ -5,7 +5,7 @@
 //! reorder) goes through [`ParticleSet::for_each_column`], which destructures the struct
 //! exhaustively: a field added to the struct and forgotten there is a compile error.
 
-use crate::{CoreError, Real, Result, Vector};
+use crate::{CoreError, Real, Result, State, Vector};
 
 /// What a particle is and how the solver treats it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -512,6 +512,120 @@ impl<const D: usize> ParticleSet<D> {
         self.id.iter().position(|&x| x == id)
     }
 
+    /// Writes every column (extra fields by name), the id counter and the generation under
+    /// `prefix` (a checkpoint).
+    pub fn save_state(&self, prefix: &str, s: &mut State) {
+        let Self {
+            position,
+            velocity,
+            mass,
+            density,
+            pressure,
+            smoothing_length,
+            kind,
+            id,
+            scalars,
+            vectors,
+            next_id,
+            generation,
+            scratch_flags: _,
+            scratch_index: _,
+        } = self;
+        s.put_vectors(format!("{prefix}.position"), position);
+        s.put_vectors(format!("{prefix}.velocity"), velocity);
+        s.put_reals(format!("{prefix}.mass"), mass);
+        s.put_reals(format!("{prefix}.density"), density);
+        s.put_reals(format!("{prefix}.pressure"), pressure);
+        s.put_reals(format!("{prefix}.smoothing_length"), smoothing_length);
+        s.put_bytes(format!("{prefix}.kind"), &kind.iter().map(|k| k.code()).collect::<Vec<_>>());
+        s.put_counts(format!("{prefix}.id"), &id.iter().map(|i| i.0).collect::<Vec<_>>());
+        let names = |v: Vec<&str>| v.join("\n");
+        s.put_text(format!("{prefix}.scalar_names"), &names(scalars.iter().map(|(n, _)| n.as_str()).collect()));
+        s.put_text(format!("{prefix}.vector_names"), &names(vectors.iter().map(|(n, _)| n.as_str()).collect()));
+        for (k, (_, c)) in scalars.iter().enumerate() {
+            s.put_reals(format!("{prefix}.scalar.{k}"), c);
+        }
+        for (k, (_, c)) in vectors.iter().enumerate() {
+            s.put_vectors(format!("{prefix}.vector.{k}"), c);
+        }
+        s.put_count(format!("{prefix}.next_id"), *next_id);
+        s.put_count(format!("{prefix}.generation"), *generation);
+    }
+
+    /// Replaces every column with what [`ParticleSet::save_state`] wrote under `prefix`. The
+    /// extra fields registered here must be those saved, in the same order (a set built from
+    /// the same case), so that every plug-in's field handle stays valid. On error the set is
+    /// left as it was.
+    pub fn restore_state(&mut self, prefix: &str, s: &State) -> Result<()> {
+        let key = |k: &str| format!("{prefix}.{k}");
+        let bad = |k: &str, problem: String| CoreError::State { key: key(k), problem };
+        let ids = s.counts(&key("id"))?;
+        let n = ids.len();
+        let next_id = s.count(&key("next_id"))?;
+        // Ids are unique and below the counter; they need not be sorted (reordering).
+        if let Some(&big) = ids.iter().find(|&&i| i >= next_id) {
+            return Err(bad("id", format!("holds id {big}, not below the id counter {next_id}")));
+        }
+        let mut sorted = ids.to_vec();
+        sorted.sort_unstable();
+        if sorted.windows(2).any(|w| w[0] == w[1]) {
+            return Err(bad("id", "holds an id twice".into()));
+        }
+        let kind = s
+            .bytes(&key("kind"))?
+            .iter()
+            .map(|&b| match b {
+                0 => Ok(ParticleKind::Fluid),
+                1 => Ok(ParticleKind::Boundary),
+                2 => Ok(ParticleKind::Buffer),
+                b => Err(bad("kind", format!("holds kind code {b}, expected 0, 1 or 2"))),
+            })
+            .collect::<Result<Vec<_>>>()?;
+        if kind.len() != n {
+            return Err(bad("kind", format!("holds {} kinds for {n} ids", kind.len())));
+        }
+        let check_names = |k: &str, have: Vec<&str>| -> Result<()> {
+            let saved = s.text(&key(k))?;
+            let saved: Vec<&str> = if saved.is_empty() { Vec::new() } else { saved.split('\n').collect() };
+            if saved != have {
+                return Err(bad(k, format!("names the fields {saved:?}, this run registers {have:?}")));
+            }
+            Ok(())
+        };
+        check_names("scalar_names", self.scalars.iter().map(|(n, _)| n.as_str()).collect())?;
+        check_names("vector_names", self.vectors.iter().map(|(n, _)| n.as_str()).collect())?;
+        let reals = |k: &str| s.reals_n(&key(k), n).map(<[Real]>::to_vec);
+        let position = s.vectors::<D>(&key("position"), Some(n))?;
+        let velocity = s.vectors::<D>(&key("velocity"), Some(n))?;
+        let (mass, density, pressure, smoothing_length) =
+            (reals("mass")?, reals("density")?, reals("pressure")?, reals("smoothing_length")?);
+        let scalars = (0..self.scalars.len())
+            .map(|k| reals(&format!("scalar.{k}")))
+            .collect::<Result<Vec<_>>>()?;
+        let vectors = (0..self.vectors.len())
+            .map(|k| s.vectors::<D>(&key(&format!("vector.{k}")), Some(n)))
+            .collect::<Result<Vec<_>>>()?;
+        let generation = s.count(&key("generation"))?;
+        self.position = position;
+        self.velocity = velocity;
+        self.mass = mass;
+        self.density = density;
+        self.pressure = pressure;
+        self.smoothing_length = smoothing_length;
+        self.kind = kind;
+        self.id = ids.iter().map(|&i| ParticleId(i)).collect();
+        for ((_, c), v) in self.scalars.iter_mut().zip(scalars) {
+            *c = v;
+        }
+        for ((_, c), v) in self.vectors.iter_mut().zip(vectors) {
+            *c = v;
+        }
+        self.next_id = next_id;
+        self.generation = generation;
+        debug_assert!(self.columns_consistent());
+        Ok(())
+    }
+
     fn columns_consistent(&mut self) -> bool {
         struct Lens(Vec<usize>);
         impl ColumnOp for Lens {
@@ -619,6 +733,34 @@ mod tests {
         assert!(s.permute(&[0, 1, 2]).is_err());
         assert!(s.permute(&[0, 1, 2, 9]).is_err());
         assert!(coherent(&s));
+    }
+
+    #[test]
+    fn a_saved_set_comes_back_whole_and_a_different_one_is_refused() {
+        let mut s = set(5);
+        let f = s.add_scalar_field("a").unwrap();
+        s.scalar_mut(f)[3] = 0.1 + 0.2;
+        s.remove_where(|i| i == 1);
+        s.permute(&[3, 0, 2, 1]).unwrap();
+        let mut saved = State::new();
+        s.save_state("p", &mut saved);
+        let mut t = set(2);
+        t.add_scalar_field("a").unwrap();
+        t.restore_state("p", &saved).unwrap();
+        assert_eq!(t.ids(), s.ids());
+        assert_eq!(t.positions(), s.positions());
+        assert_eq!(t.scalar(f), s.scalar(f));
+        assert_eq!((t.next_id(), t.generation()), (s.next_id(), s.generation()));
+        // A set with other extra fields (another integrator) is refused, and left alone.
+        let mut u = set(2);
+        u.add_scalar_field("b").unwrap();
+        let e = u.restore_state("p", &saved).unwrap_err().to_string();
+        assert!(e.contains("p.scalar_names") && e.contains("\"b\""), "{e}");
+        assert_eq!(u.len(), 2);
+        // A corrupted kind is named.
+        saved.put_bytes("p.kind", &[0, 0, 7, 0]);
+        let e = t.restore_state("p", &saved).unwrap_err().to_string();
+        assert!(e.contains("p.kind") && e.contains('7'), "{e}");
     }
 
     proptest::proptest! {

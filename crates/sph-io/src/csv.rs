@@ -33,6 +33,8 @@ pub struct CsvWriter {
     rows: usize,
     unflushed: usize,
     flush_every: usize,
+    /// Bytes written so far (header and rows, buffered ones included).
+    bytes: u64,
 }
 
 impl CsvWriter {
@@ -57,7 +59,8 @@ impl CsvWriter {
             ));
         }
         let mut out = BufWriter::new(File::create(path)?);
-        writeln!(out, "{}", header.join(","))?;
+        let line = format!("{}\n", header.join(","));
+        out.write_all(line.as_bytes())?;
         out.flush()?;
         Ok(Self {
             out,
@@ -66,7 +69,59 @@ impl CsvWriter {
             rows: 0,
             unflushed: 0,
             flush_every: DEFAULT_FLUSH_EVERY,
+            bytes: line.len() as u64,
         })
+    }
+
+    /// Reopens a file this writer wrote, to continue it after a restart: checks that it
+    /// starts with `header`, cuts it to `length` bytes (what [`CsvWriter::flushed_len`]
+    /// returned when the checkpoint was taken, so rows written after it are dropped and
+    /// written again) and appends from there.
+    ///
+    /// # Errors
+    /// A `Format` error if the file is shorter than `length`, starts with another header or
+    /// `length` does not end a line; any I/O error.
+    pub fn resume(path: &Path, header: &[&str], length: u64) -> Result<Self, IoError> {
+        use std::io::{Read, Seek, SeekFrom};
+        let line = format!("{}\n", header.join(","));
+        let mut f = std::fs::OpenOptions::new().read(true).write(true).open(path).map_err(at(path))?;
+        let have = f.metadata().map_err(at(path))?.len();
+        if have < length || length < line.len() as u64 {
+            return Err(IoError::format(
+                path,
+                format!("has {have} bytes, the checkpoint expects at least {length} (of which the header is {})", line.len()),
+            ));
+        }
+        let mut head = vec![0u8; length as usize];
+        f.read_exact(&mut head).map_err(at(path))?;
+        if !head.starts_with(line.as_bytes()) {
+            return Err(IoError::format(path, format!("does not start with the header `{}`", header.join(","))));
+        }
+        if head.last() != Some(&b'\n') {
+            return Err(IoError::format(path, format!("byte {length} of the checkpoint does not end a row")));
+        }
+        let rows = head.iter().filter(|&&b| b == b'\n').count() - 1;
+        f.set_len(length).map_err(at(path))?;
+        f.seek(SeekFrom::End(0)).map_err(at(path))?;
+        Ok(Self {
+            out: BufWriter::new(f),
+            path: path.to_path_buf(),
+            columns: header.len(),
+            rows,
+            unflushed: 0,
+            flush_every: DEFAULT_FLUSH_EVERY,
+            bytes: length,
+        })
+    }
+
+    /// Flushes and returns the length of the file in bytes, for a checkpoint (see
+    /// [`CsvWriter::resume`]).
+    ///
+    /// # Errors
+    /// Any I/O error from writing.
+    pub fn flushed_len(&mut self) -> Result<u64, IoError> {
+        self.flush()?;
+        Ok(self.bytes)
     }
 
     /// Sets the number of rows after which the buffer is flushed to the file (at least 1;
@@ -106,6 +161,7 @@ impl CsvWriter {
         }
         line.push('\n');
         self.out.write_all(line.as_bytes())?;
+        self.bytes += line.len() as u64;
         self.rows += 1;
         self.unflushed += 1;
         if self.unflushed >= self.flush_every {
@@ -249,6 +305,27 @@ mod tests {
 
     fn temp_file(name: &str) -> PathBuf {
         std::env::temp_dir().join(format!("sph-output-csv-{}-{name}", std::process::id()))
+    }
+
+    #[test]
+    fn a_resumed_file_drops_the_rows_after_the_checkpoint_and_continues() {
+        let path = temp_file("resume.csv");
+        let mut w = CsvWriter::create(&path, &["t", "x"]).unwrap();
+        w.row(&[0.0, 1.0]).unwrap();
+        let len = w.flushed_len().unwrap();
+        w.row(&[0.5, 2.0]).unwrap();
+        drop(w);
+        let mut w = CsvWriter::resume(&path, &["t", "x"], len).unwrap();
+        assert_eq!(w.rows(), 1);
+        w.row(&[0.5, 3.0]).unwrap();
+        drop(w);
+        assert_eq!(fs::read_to_string(&path).unwrap(), "t,x\n0,1\n0.5,3\n");
+        // Another header, a length past the end or inside a row: errors naming the file.
+        for (header, at) in [(["t", "y"], len), (["t", "x"], 1000), (["t", "x"], len - 1)] {
+            let e = CsvWriter::resume(&path, &header, at).unwrap_err().to_string();
+            assert!(e.contains("resume.csv"), "{e}");
+        }
+        fs::remove_file(&path).unwrap();
     }
 
     #[test]

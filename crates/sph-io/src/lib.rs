@@ -9,6 +9,8 @@
 //!   by name.
 //! - [`line_plot`], [`scatter_field_plot`] and [`bar_chart`] draw 1000 x 700 PNGs with an
 //!   embedded font, so they need no system fonts.
+//! - [`write_checkpoint`] and [`read_checkpoint`]: a run's saved state (`sph_core::State`)
+//!   with a format version and a checksum, written atomically.
 //! - [`ron_path`]: a value of a RON document named by a path and replaced (the case layer's
 //!   `--set` overrides).
 //!
@@ -18,12 +20,16 @@
 //! throughout (m, s, kg, Pa).
 #![deny(missing_docs)]
 
+mod checkpoint;
 mod csv;
 mod plot;
 pub mod ron_path;
 mod vtu;
 mod vtu_read;
 
+pub use checkpoint::{
+    decode_checkpoint, encode_checkpoint, read_checkpoint, write_checkpoint, CHECKPOINT_MAGIC, CHECKPOINT_VERSION,
+};
 pub use crate::csv::{CsvTable, CsvWriter, DEFAULT_FLUSH_EVERY};
 pub use plot::{
     bar_chart, line_plot, scatter_field_plot, BarPanel, Series, SeriesStyle, PLOT_HEIGHT, PLOT_WIDTH,

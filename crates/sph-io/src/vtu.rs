@@ -266,6 +266,18 @@ impl PvdSeries {
         Ok(series)
     }
 
+    /// Continues the series `dir/name.pvd` of a restarted run with the `entries` it had when
+    /// its checkpoint was taken, rewriting the file with them (snapshots written after the
+    /// checkpoint are dropped from it and written again).
+    ///
+    /// # Errors
+    /// Any I/O error from writing the file.
+    pub fn resume(dir: &Path, name: &str, entries: Vec<(Real, String)>) -> Result<Self, IoError> {
+        let series = Self { path: dir.join(format!("{name}.pvd")), entries };
+        series.write()?;
+        Ok(series)
+    }
+
     /// Records that `vtu_file_name` (relative to the directory of the `.pvd` file) holds the
     /// state at `time` (s), and rewrites the collection file.
     ///

@@ -190,6 +190,42 @@ impl<const D: usize> VerletList<D> {
         Ok(stale)
     }
 
+    /// What the last build was made from, to save with a checkpoint: the positions, the
+    /// smoothing lengths of a variable-h build (empty for a uniform one), the radius and the
+    /// kernel support factor. `None` before the first build.
+    pub fn last_build(&self) -> Option<(&[Vector<D>], &[Real], Real, Real)> {
+        self.generation
+            .map(|_| (self.reference.as_slice(), self.reference_h.as_slice(), self.radius, self.kappa))
+    }
+
+    /// Rebuilds the list from what [`VerletList::last_build`] returned (read back from a
+    /// checkpoint), for the particle structure `generation` and `passive` set: the rows, the
+    /// cells and the rebuild criterion come out as those of that build, so a restored run
+    /// makes the same pair sums in the same order as the run that saved it.
+    pub fn rebuild_from(
+        &mut self,
+        reference: &[Vector<D>],
+        hs: &[Real],
+        radius: Real,
+        kappa: Real,
+        generation: u64,
+        passive: &[bool],
+    ) -> Result<(), NeighbourError> {
+        check_passive(reference, passive);
+        self.set_passive(passive);
+        if hs.is_empty() {
+            return self.rebuild(reference, radius, generation);
+        }
+        assert_eq!(reference.len(), hs.len(), "one smoothing length per position");
+        let h_min = hs.iter().copied().fold(Real::INFINITY, Real::min);
+        let skin = self.skin_fraction * kappa * h_min;
+        self.build_rows(reference, radius, skin, generation, Some((hs, kappa)))?;
+        self.reference_h.clear();
+        self.reference_h.extend_from_slice(hs);
+        self.kappa = kappa;
+        Ok(())
+    }
+
     /// Sets the periodic axes, passed to the cell list; the next [`VerletList::update`]
     /// rebuilds (and checks them, see [`crate::CellList::set_periodicity`]).
     pub fn set_periodicity(&mut self, p: Periodicity<D>) {

@@ -22,7 +22,7 @@ use crate::viscosity::Viscosity;
 use crate::SolverError;
 use rayon::prelude::*;
 use sph_boundary::{BoundaryContext, BoundaryModel, WallCoupling};
-use sph_core::{EquationOfState, ParticleKind, ParticleSet, Periodicity, Real, Vector};
+use sph_core::{EquationOfState, ParticleKind, ParticleSet, Periodicity, Real, State, Vector};
 use sph_kernels::Kernel;
 use sph_neighbours::{CellList, NeighbourSearch, VerletList};
 
@@ -389,6 +389,44 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> For
         crate::shifting::apply(particles, &out);
         self.shifts = out;
         capped
+    }
+
+    /// The neighbour list's last build: a restored run rebuilds it from the same positions,
+    /// so its rows (and the order of every pair sum), its cells and its next rebuild are those
+    /// of the run that saved it. Everything else the model holds is recomputed at every
+    /// evaluation.
+    fn save_state(&self, prefix: &str, s: &mut State) {
+        match self.search.last_build() {
+            None => s.put_count(format!("{prefix}.search.built"), 0),
+            Some((reference, hs, radius, kappa)) => {
+                s.put_count(format!("{prefix}.search.built"), 1);
+                s.put_vectors(format!("{prefix}.search.reference"), reference);
+                s.put_reals(format!("{prefix}.search.reference_h"), hs);
+                s.put_reals(format!("{prefix}.search.radius_kappa"), &[radius, kappa]);
+            }
+        }
+    }
+
+    fn restore_state(&mut self, prefix: &str, particles: &ParticleSet<D>, s: &State) -> Result<(), SolverError> {
+        if s.count(&format!("{prefix}.search.built"))? == 0 {
+            return Ok(());
+        }
+        let n = particles.len();
+        let reference = s.vectors::<D>(&format!("{prefix}.search.reference"), Some(n))?;
+        let key = format!("{prefix}.search.reference_h");
+        let hs = s.reals(&key)?;
+        if !(hs.is_empty() || hs.len() == n) {
+            return Err(sph_core::CoreError::State {
+                key,
+                problem: format!("holds {} smoothing lengths for {n} particles", hs.len()),
+            }
+            .into());
+        }
+        let rk = s.reals_n(&format!("{prefix}.search.radius_kappa"), 2)?;
+        self.passive.clear();
+        self.passive.extend(particles.kinds().iter().map(|&k| k == ParticleKind::Boundary));
+        self.search.rebuild_from(&reference, hs, rk[0], rk[1], particles.generation(), &self.passive)?;
+        Ok(())
     }
 
     fn names(&self) -> ModelNames {

@@ -4,7 +4,7 @@
 
 use crate::loads::BodyLoad;
 use crate::SolverError;
-use sph_core::{EquationOfState, ParticleSet, Periodicity, Real, Vector};
+use sph_core::{EquationOfState, ParticleSet, Periodicity, Real, State, Vector};
 use sph_neighbours::CellList;
 
 /// Time derivatives of the particle state from one evaluation, indexed like the particles.
@@ -127,4 +127,9 @@ pub trait ForceModel<const D: usize>: Send + Sync {
     fn shift(&mut self, _particles: &mut ParticleSet<D>, _dt: Real) -> usize {
         0
     }
+    /// Writes what the next evaluation depends on beyond the particles (the neighbour list's
+    /// last build) under `prefix`, for a checkpoint.
+    fn save_state(&self, prefix: &str, s: &mut State);
+    /// Reads back what [`ForceModel::save_state`] wrote, after the particles were restored.
+    fn restore_state(&mut self, prefix: &str, particles: &ParticleSet<D>, s: &State) -> Result<(), SolverError>;
 }

@@ -6,7 +6,7 @@ use crate::rhs::Derivatives;
 use crate::{format_vector, ForceModel, RightHandSide, SolverError};
 use rayon::prelude::*;
 use sph_boundary::open::{Exchange, NoOpenBoundaries, OpenBoundaries};
-use sph_core::{ParticleKind, ParticleSet, Real, Vector};
+use sph_core::{ParticleKind, ParticleSet, Real, State, Vector};
 use sph_refine::{Ledger, NoRefinement, Refiner};
 
 /// Bounds that a healthy run stays inside.
@@ -255,6 +255,71 @@ impl<const D: usize> Solver<D> {
         }
     }
 
+    /// Writes everything the next step depends on under `solver.`: the particles (every
+    /// column, ids and the id counter), time, step, last step size, the books of the open
+    /// boundaries and of refinement, the force model's neighbour list, the zones and the
+    /// integrator (its corrector phase). A solver built from the same case and restored from
+    /// it with [`Solver::restore_state`] takes the same steps, bit for bit.
+    pub fn save_state(&self, s: &mut State) {
+        s.put_text("solver.describe", &self.describe());
+        self.particles.save_state("solver.particles", s);
+        s.put_reals("solver.clock", &[self.time, self.last_dt]);
+        s.put_counts("solver.counts", &[self.steps, self.capped_shifts]);
+        let e = &self.exchanged;
+        s.put_counts("solver.exchanged.counts", &[e.created, e.removed]);
+        s.put_reals("solver.exchanged.mass", &[e.mass_in, e.mass_out]);
+        let l = &self.refined;
+        s.put_counts("solver.refined.counts", &[l.splits, l.merges, l.blocked, l.created, l.removed]);
+        s.put_reals("solver.refined.mass", &[l.mass_created, l.mass_removed]);
+        self.model.save_state("solver.model", s);
+        self.open.save_state("solver.open", s);
+        self.integrator.save_state("solver.integrator", s);
+    }
+
+    /// Replaces the state of this solver (built from the same case) with what
+    /// [`Solver::save_state`] wrote. On error the solver is in an unspecified state and must
+    /// be dropped.
+    pub fn restore_state(&mut self, s: &State) -> Result<(), SolverError> {
+        let saved = s.text("solver.describe")?;
+        if saved != self.describe() {
+            return Err(sph_core::CoreError::State {
+                key: "solver.describe".into(),
+                problem: format!("is `{saved}`, this run is `{}`", self.describe()),
+            }
+            .into());
+        }
+        self.particles.restore_state("solver.particles", s)?;
+        let clock = s.reals_n("solver.clock", 2)?;
+        (self.time, self.last_dt) = (clock[0], clock[1]);
+        let counts = s.counts("solver.counts")?;
+        let [steps, capped] = counts else {
+            return Err(bad_length("solver.counts", counts.len(), 2));
+        };
+        (self.steps, self.capped_shifts) = (*steps, *capped);
+        let c = s.counts("solver.exchanged.counts")?;
+        let m = s.reals_n("solver.exchanged.mass", 2)?;
+        let [created, removed] = c else { return Err(bad_length("solver.exchanged.counts", c.len(), 2)) };
+        self.exchanged = Exchange { created: *created, removed: *removed, mass_in: m[0], mass_out: m[1] };
+        let c = s.counts("solver.refined.counts")?;
+        let m = s.reals_n("solver.refined.mass", 2)?;
+        let [splits, merges, blocked, created, removed] = c else {
+            return Err(bad_length("solver.refined.counts", c.len(), 5));
+        };
+        self.refined = Ledger {
+            splits: *splits,
+            merges: *merges,
+            blocked: *blocked,
+            created: *created,
+            removed: *removed,
+            mass_created: m[0],
+            mass_removed: m[1],
+        };
+        self.model.restore_state("solver.model", &self.particles, s)?;
+        self.open.restore_state("solver.open", s)?;
+        self.integrator.restore_state("solver.integrator", s)?;
+        self.check()
+    }
+
     /// The particles.
     pub fn particles(&self) -> &ParticleSet<D> {
         &self.particles
@@ -300,4 +365,8 @@ impl<const D: usize> Solver<D> {
     pub fn describe(&self) -> String {
         format!("{}, integrator {}", self.model.names(), self.integrator.name())
     }
+}
+
+fn bad_length(key: &str, got: usize, want: usize) -> SolverError {
+    sph_core::CoreError::State { key: key.into(), problem: format!("holds {got} counts, expected {want}") }.into()
 }

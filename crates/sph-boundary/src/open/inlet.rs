@@ -7,7 +7,7 @@ use super::{
 };
 use crate::{BoundaryContext, BoundaryError};
 use rayon::prelude::*;
-use sph_core::{EquationOfState, ParticleKind, ParticleSet, Real, Vector};
+use sph_core::{EquationOfState, ParticleKind, ParticleSet, Real, State, Vector};
 use sph_kernels::Kernel;
 
 /// An inlet zone (see the [module docs](super)).
@@ -194,5 +194,15 @@ impl<const D: usize, K: Kernel<D>> OpenBoundary<D, K> for BufferInlet<D> {
             out.created += 1;
         }
         out
+    }
+
+    fn save_state(&self, prefix: &str, s: &mut State) {
+        s.put_reals(format!("{prefix}.travelled"), &self.travelled);
+    }
+
+    fn restore_state(&mut self, prefix: &str, s: &State) -> sph_core::Result<()> {
+        let travelled = s.reals_n(&format!("{prefix}.travelled"), self.travelled.len())?;
+        self.travelled.copy_from_slice(travelled);
+        Ok(())
     }
 }

@@ -32,7 +32,7 @@ pub use inlet::BufferInlet;
 pub use outlet::{BufferOutlet, OutletVelocity};
 
 use crate::{BoundaryContext, BoundaryError};
-use sph_core::{EquationOfState, ParticleKind, ParticleSet, Real, Vector};
+use sph_core::{EquationOfState, ParticleKind, ParticleSet, Real, State, Vector};
 use sph_kernels::Kernel;
 use sph_neighbours::CellList;
 
@@ -85,6 +85,14 @@ pub trait OpenBoundary<const D: usize, K: Kernel<D>>: Send + Sync + std::fmt::De
         time: Real,
         dt: Real,
     ) -> Exchange;
+
+    /// Writes the zone's state beyond its particles (what its next exchange depends on)
+    /// under `prefix`, for a checkpoint.
+    fn save_state(&self, prefix: &str, s: &mut State);
+
+    /// Reads back what [`OpenBoundary::save_state`] wrote, into a zone built from the same
+    /// case.
+    fn restore_state(&mut self, prefix: &str, s: &State) -> sph_core::Result<()>;
 }
 
 /// The open boundaries of a run as the solver's time step sees them, whatever the kernel:
@@ -117,6 +125,12 @@ pub trait OpenBoundaries<const D: usize>: Send + Sync + std::fmt::Debug {
         time: Real,
         dt: Real,
     ) -> Exchange;
+
+    /// Writes the zones' state under `prefix`, for a checkpoint.
+    fn save_state(&self, prefix: &str, s: &mut State);
+
+    /// Reads back what [`OpenBoundaries::save_state`] wrote.
+    fn restore_state(&mut self, prefix: &str, s: &State) -> sph_core::Result<()>;
 }
 
 /// A run without open boundaries.
@@ -140,6 +154,12 @@ impl<const D: usize> OpenBoundaries<D> for NoOpenBoundaries {
 
     fn exchange(&mut self, _: &mut ParticleSet<D>, _: &dyn EquationOfState, _: Real, _: Real) -> Exchange {
         Exchange::default()
+    }
+
+    fn save_state(&self, _prefix: &str, _s: &mut State) {}
+
+    fn restore_state(&mut self, _prefix: &str, _s: &State) -> sph_core::Result<()> {
+        Ok(())
     }
 }
 
@@ -196,6 +216,30 @@ impl<const D: usize, K: Kernel<D>> OpenBoundaries<D> for Zones<D, K> {
             total += zone.exchange(particles, eos, time, dt);
         }
         total
+    }
+
+    fn save_state(&self, prefix: &str, s: &mut State) {
+        let names: Vec<&str> = self.zones.iter().map(|z| z.name()).collect();
+        s.put_text(format!("{prefix}.zones"), &names.join(","));
+        for (k, zone) in self.zones.iter().enumerate() {
+            zone.save_state(&format!("{prefix}.{k}"), s);
+        }
+    }
+
+    fn restore_state(&mut self, prefix: &str, s: &State) -> sph_core::Result<()> {
+        let names: Vec<&str> = self.zones.iter().map(|z| z.name()).collect();
+        let key = format!("{prefix}.zones");
+        let saved = s.text(&key)?;
+        if saved != names.join(",") {
+            return Err(sph_core::CoreError::State {
+                key,
+                problem: format!("names the zones `{saved}`, this run has `{}`", names.join(",")),
+            });
+        }
+        for (k, zone) in self.zones.iter_mut().enumerate() {
+            zone.restore_state(&format!("{prefix}.{k}"), s)?;
+        }
+        Ok(())
     }
 }
 

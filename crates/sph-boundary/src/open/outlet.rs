@@ -8,7 +8,7 @@ use super::{
 };
 use crate::{BoundaryContext, BoundaryError};
 use rayon::prelude::*;
-use sph_core::{EquationOfState, ParticleKind, ParticleSet, Real, Vector};
+use sph_core::{EquationOfState, ParticleKind, ParticleSet, Real, State, Vector};
 use sph_kernels::Kernel;
 
 /// How the outlet sets the velocity of its buffer particles.
@@ -150,5 +150,12 @@ impl<const D: usize, K: Kernel<D>> OpenBoundary<D, K> for BufferOutlet<D> {
             out.removed += particles.remove_where(|i| flags[i]) as u64;
         }
         out
+    }
+
+    /// The outlet keeps nothing between steps beyond its particles.
+    fn save_state(&self, _prefix: &str, _s: &mut State) {}
+
+    fn restore_state(&mut self, _prefix: &str, _s: &State) -> sph_core::Result<()> {
+        Ok(())
     }
 }

@@ -9,7 +9,7 @@ pub use symplectic::Symplectic;
 pub use verlet::Verlet;
 
 use crate::{RightHandSide, SolverError};
-use sph_core::{ParticleSet, Real};
+use sph_core::{ParticleSet, Real, State};
 
 /// A time integration scheme.
 pub trait Integrator<const D: usize>: Send + Sync + std::fmt::Debug {
@@ -26,4 +26,9 @@ pub trait Integrator<const D: usize>: Send + Sync + std::fmt::Debug {
         time: Real,
         reorder: bool,
     ) -> Result<Real, SolverError>;
+    /// Writes what the next step depends on beyond the particles' fields (the corrector
+    /// phase) under `prefix`, for a checkpoint.
+    fn save_state(&self, prefix: &str, s: &mut State);
+    /// Reads back what [`Integrator::save_state`] wrote, after `initialise`.
+    fn restore_state(&mut self, prefix: &str, s: &State) -> sph_core::Result<()>;
 }

@@ -9,7 +9,7 @@
 use super::Integrator;
 use crate::{RightHandSide, SolverError};
 use rayon::prelude::*;
-use sph_core::{FieldHandle, ParticleKind, ParticleSet, Real};
+use sph_core::{FieldHandle, ParticleKind, ParticleSet, Real, State};
 
 /// Symplectic predictor-corrector integrator (two force evaluations per step).
 #[derive(Debug, Clone, Default)]
@@ -94,5 +94,12 @@ impl<const D: usize> Integrator<D> for Symplectic {
             });
         model.after_update(particles);
         Ok(dt)
+    }
+
+    /// The predictor-corrector keeps nothing between steps beyond its particle fields.
+    fn save_state(&self, _prefix: &str, _s: &mut State) {}
+
+    fn restore_state(&mut self, _prefix: &str, _s: &State) -> sph_core::Result<()> {
+        Ok(())
     }
 }

@@ -10,7 +10,7 @@
 use super::Integrator;
 use crate::{RightHandSide, SolverError};
 use rayon::prelude::*;
-use sph_core::{FieldHandle, ParticleKind, ParticleSet, Real};
+use sph_core::{FieldHandle, ParticleKind, ParticleSet, Real, State};
 
 /// Verlet integrator.
 #[derive(Debug, Clone)]
@@ -88,5 +88,14 @@ impl<const D: usize> Integrator<D> for Verlet {
             });
         model.after_update(particles);
         Ok(dt)
+    }
+
+    fn save_state(&self, prefix: &str, s: &mut State) {
+        s.put_count(format!("{prefix}.steps"), self.steps);
+    }
+
+    fn restore_state(&mut self, prefix: &str, s: &State) -> sph_core::Result<()> {
+        self.steps = s.count(&format!("{prefix}.steps"))?;
+        Ok(())
     }
 }
