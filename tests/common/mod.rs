@@ -24,7 +24,7 @@ pub fn out_dir(test: &str) -> PathBuf {
 
 /// Options for a quiet run into `out_dir(test)`.
 pub fn options(test: &str) -> RunOptions {
-    RunOptions { out_dir: out_dir(test), progress: false, max_steps: None, end_time: None, write_vtk: false }
+    RunOptions { write_vtk: false, ..RunOptions::new(out_dir(test)) }
 }
 
 /// The (id, kind) of every particle, sorted by id: equal for two sets that hold the same

@@ -1,7 +1,7 @@
 //! The time-averaged velocity field behind a body, and the current a wave train rides on.
 
 use crate::waves::wave_number;
-use sph_core::{ParticleKind, ParticleSet, Real};
+use sph_core::{ParticleKind, ParticleSet, Real, State};
 
 /// A time-averaged velocity field in the x-(vertical) plane, on square cells.
 #[derive(Debug, Clone)]
@@ -14,6 +14,30 @@ pub struct MeanField {
 }
 
 impl MeanField {
+    /// Writes the sums under `prefix` (a checkpoint); the grid itself follows from the case.
+    pub fn save_state(&self, prefix: &str, s: &mut State) {
+        s.put_reals(format!("{prefix}.sums"), &self.sums.iter().flat_map(|(uw, _)| *uw).collect::<Vec<_>>());
+        s.put_counts(format!("{prefix}.counts"), &self.sums.iter().map(|(_, n)| *n as u64).collect::<Vec<_>>());
+    }
+
+    /// Reads back into this field (made with the same grid) what [`MeanField::save_state`]
+    /// wrote.
+    pub fn restore_state(&mut self, prefix: &str, s: &State) -> sph_core::Result<()> {
+        let key = format!("{prefix}.counts");
+        let counts = s.counts(&key)?;
+        if counts.len() != self.sums.len() {
+            return Err(sph_core::CoreError::State {
+                key,
+                problem: format!("holds {} cells, this field has {}", counts.len(), self.sums.len()),
+            });
+        }
+        let uw = s.reals_n(&format!("{prefix}.sums"), 2 * counts.len())?;
+        for ((cell, c), &n) in self.sums.iter_mut().zip(uw.chunks_exact(2)).zip(counts) {
+            *cell = ([c[0], c[1]], n as usize);
+        }
+        Ok(())
+    }
+
     /// An empty field over the box [min, max] (x and the vertical coordinate, m), cells of
     /// side `cell` (m).
     pub fn new(min: [Real; 2], max: [Real; 2], cell: Real) -> Self {

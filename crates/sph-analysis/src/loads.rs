@@ -1,6 +1,6 @@
 //! Loads on bodies as engineers quote them: coefficients, and the lift net of buoyancy.
 
-use sph_core::Real;
+use sph_core::{Real, State};
 
 /// The factor 1 / (rho0 U^2 L / 2) that turns a force per unit span (N/m) into its
 /// coefficient, for rest density `rho0` (kg/m^3), reference speed `speed` (m/s) and reference
@@ -45,6 +45,21 @@ impl<const N: usize> TimeMean<N> {
     /// The mean over the time covered; `None` before any time.
     pub fn mean(&self) -> Option<[Real; N]> {
         (self.span > 0.0).then(|| self.sum.map(|s| s / self.span))
+    }
+
+    /// Writes the sums and the span under `key` (a checkpoint).
+    pub fn save_state(&self, key: &str, s: &mut State) {
+        let mut v = self.sum.to_vec();
+        v.push(self.span);
+        s.put_reals(key, &v);
+    }
+
+    /// Reads back what [`TimeMean::save_state`] wrote.
+    pub fn restore_state(key: &str, s: &State) -> sph_core::Result<Self> {
+        let v = s.reals_n(key, N + 1)?;
+        let mut sum = [0.0; N];
+        sum.copy_from_slice(&v[..N]);
+        Ok(Self { sum, span: v[N] })
     }
 }
 

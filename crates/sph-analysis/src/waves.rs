@@ -11,7 +11,7 @@
 //! point-vortex value when k0 c is not small (about 3 for Duncan's foil).
 
 use crate::fit::fit_line;
-use sph_core::{ParticleKind, ParticleSet, Real};
+use sph_core::{ParticleKind, ParticleSet, Real, State};
 
 /// Free-surface elevation above `level` in bins of width `bin` of x between `x0` and `x1` (m):
 /// the highest fluid particle centre (last coordinate) in the bin plus dp/2, minus the level.
@@ -75,6 +75,22 @@ impl ElevationMean {
     /// Snapshots added.
     pub fn snapshots(&self) -> usize {
         self.snapshots
+    }
+
+    /// Writes the sums under `prefix` (a checkpoint).
+    pub fn save_state(&self, prefix: &str, s: &mut State) {
+        let flat: Vec<Real> = self.sums.iter().flat_map(|&(x, e, _)| [x, e]).collect();
+        s.put_reals(format!("{prefix}.sums"), &flat);
+        s.put_counts(format!("{prefix}.counts"), &self.sums.iter().map(|t| t.2 as u64).collect::<Vec<_>>());
+        s.put_count(format!("{prefix}.snapshots"), self.snapshots as u64);
+    }
+
+    /// Reads back what [`ElevationMean::save_state`] wrote.
+    pub fn restore_state(prefix: &str, s: &State) -> sph_core::Result<Self> {
+        let counts = s.counts(&format!("{prefix}.counts"))?;
+        let flat = s.reals_n(&format!("{prefix}.sums"), 2 * counts.len())?;
+        let sums = flat.chunks_exact(2).zip(counts).map(|(xe, &n)| (xe[0], xe[1], n as usize)).collect();
+        Ok(Self { sums, snapshots: s.index(&format!("{prefix}.snapshots"))? })
     }
 }
 

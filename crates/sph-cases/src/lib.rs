@@ -17,6 +17,7 @@ pub mod stencils;
 pub mod sweep;
 pub mod towing;
 
+use sph_core::Real;
 use thiserror::Error;
 
 /// Errors of the case layer.
@@ -60,6 +61,29 @@ pub enum CaseError {
     /// A measure refused its input.
     #[error(transparent)]
     Analysis(#[from] sph_analysis::AnalysisError),
+    /// The run was stopped by a signal (Ctrl-C, SIGTERM) after writing a checkpoint.
+    #[error(
+        "interrupted at t = {time:.6} s, step {step}: checkpoint {checkpoint} written; \
+         continue with `sph-cases resume {run_dir}`"
+    )]
+    Interrupted {
+        /// Simulated time reached, s.
+        time: Real,
+        /// Steps taken.
+        step: u64,
+        /// The checkpoint written.
+        checkpoint: String,
+        /// The run folder to resume.
+        run_dir: String,
+    },
+    /// A run folder cannot be resumed (no checkpoint, or one that does not fit).
+    #[error("cannot resume {run_dir}: {message}")]
+    Resume {
+        /// The run folder.
+        run_dir: String,
+        /// What is wrong.
+        message: String,
+    },
 }
 
 impl CaseError {

@@ -2,8 +2,11 @@
 
 use clap::{Parser, Subcommand};
 use sph_cases::overrides::parse_assignment;
-use sph_cases::run::{run_file_with, RunOptions};
+use sph_cases::run::{run_file_with, CheckpointEvery, ResumeOptions, RunOptions};
+use sph_cases::CaseError;
 use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 use std::process::ExitCode;
 
 /// Prints a line to stdout, as `println!` does, except that a reader that has gone away
@@ -60,6 +63,26 @@ enum Command {
         /// `--set boundary=Dynamic`, `--set geometry.closed_top=true`.
         #[arg(long = "set", value_name = "FIELD=VALUE")]
         sets: Vec<String>,
+        /// Write a checkpoint every T seconds of simulated time (default: one every 10
+        /// minutes of wall-clock time); the newest two are kept in OUT/checkpoints.
+        #[arg(long, value_name = "T")]
+        checkpoint_every: Option<f64>,
+    },
+    /// Continue a run from the newest checkpoint in its folder (after Ctrl-C, SIGTERM, a
+    /// kill or a reboot): every output continues where the checkpoint left it, and the run
+    /// takes the steps it would have taken without the interruption.
+    Resume {
+        /// The run's output folder, e.g. out/dam_break_2d.
+        run_dir: PathBuf,
+        /// Resume from this checkpoint file instead of the newest.
+        #[arg(long)]
+        from: Option<PathBuf>,
+        /// Hide the progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
     },
     /// Measure the boundary-layer artefact of every wall model: runs a still tank, a still
     /// tank with bodies and a periodic Poiseuille channel with each model and writes
@@ -326,6 +349,44 @@ struct RunArgs {
     write_vtk: bool,
     progress: bool,
     threads: Option<usize>,
+    checkpoint_every: Option<f64>,
+}
+
+/// A flag that SIGINT (Ctrl-C) and SIGTERM set: the run loop then writes a checkpoint at the
+/// end of the current step, closes its files and stops. A second signal ends the program at
+/// once (the newest checkpoint stays).
+fn interrupt_flag() -> Result<Arc<AtomicBool>, String> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let flag = Arc::new(AtomicBool::new(false));
+    for sig in [SIGINT, SIGTERM] {
+        // Registered first, so the second signal finds the flag set and exits.
+        signal_hook::flag::register_conditional_shutdown(sig, 130, Arc::clone(&flag))
+            .and_then(|_| signal_hook::flag::register(sig, Arc::clone(&flag)))
+            .map_err(|e| format!("cannot install the handler of signal {sig}: {e}"))?;
+    }
+    Ok(flag)
+}
+
+/// The end of a run: its report, or the message of an interrupted run and exit status 130.
+fn finish_run(r: Result<sph_cases::run::RunReport, CaseError>, out_dir: &std::path::Path) -> Result<(), String> {
+    match r {
+        Ok(r) => {
+            print_report(&r);
+            Ok(())
+        }
+        Err(e @ CaseError::Interrupted { .. }) => {
+            eprintln!("{e}");
+            std::process::exit(130);
+        }
+        Err(e) => Err(format!("{e}\noutput written so far is in {}", out_dir.display())),
+    }
+}
+
+fn resume(run_dir: PathBuf, from: Option<PathBuf>, progress: bool, threads: Option<usize>) -> Result<(), String> {
+    set_threads(threads)?;
+    let ropts = ResumeOptions { progress, from, interrupt: Some(interrupt_flag()?) };
+    eprintln!("resuming {}", run_dir.display());
+    finish_run(sph_cases::run::resume(&run_dir, &ropts), &run_dir)
 }
 
 fn run(case: PathBuf, sets: Vec<String>, args: RunArgs) -> Result<(), String> {
@@ -334,21 +395,21 @@ fn run(case: PathBuf, sets: Vec<String>, args: RunArgs) -> Result<(), String> {
     set_threads(args.threads)?;
     let name = sph_cases::case::Case::from_file_with(&case, &sets).map_err(|e| e.to_string())?.name;
     let out_dir = args.out.unwrap_or_else(|| PathBuf::from("out").join(&name));
+    let checkpoint = match args.checkpoint_every {
+        None => CheckpointEvery::default(),
+        Some(t) => CheckpointEvery::simulated(t).map_err(|e| e.to_string())?,
+    };
     let opts = RunOptions {
         out_dir: out_dir.clone(),
         progress: args.progress,
         max_steps: args.max_steps,
         end_time: args.end_time,
         write_vtk: args.write_vtk,
+        checkpoint,
+        interrupt: Some(interrupt_flag()?),
     };
     eprintln!("case {} -> {}", case.display(), out_dir.display());
-    match run_file_with(&case, &sets, &opts) {
-        Ok(r) => {
-            print_report(&r);
-            Ok(())
-        }
-        Err(e) => Err(format!("{e}\noutput written so far is in {}", out_dir.display())),
-    }
+    finish_run(run_file_with(&case, &sets, &opts), &out_dir)
 }
 
 /// The summary of a finished run: the models, the particles, the steps, the validation
@@ -430,9 +491,11 @@ fn main() -> ExitCode {
         Command::Artefact { tank, bodies, channel, out, refine, models, threads } => {
             done(artefact([tank, bodies, channel], out, refine, models, threads))
         }
-        Command::Run { case, out, end_time, max_steps, no_vtk, quiet, threads, sets } => {
-            let opts = RunArgs { out, end_time, max_steps, write_vtk: !no_vtk, progress: !quiet, threads };
+        Command::Run { case, out, end_time, max_steps, no_vtk, quiet, threads, sets, checkpoint_every } => {
+            let opts =
+                RunArgs { out, end_time, max_steps, write_vtk: !no_vtk, progress: !quiet, threads, checkpoint_every };
             done(run(case, sets, opts))
         }
+        Command::Resume { run_dir, from, quiet, threads } => done(resume(run_dir, from, !quiet, threads)),
     }
 }

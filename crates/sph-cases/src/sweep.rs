@@ -120,7 +120,7 @@ pub fn run_sweep(
             continue;
         }
         let opts =
-            RunOptions { out_dir: run_dir, progress, max_steps: None, end_time: None, write_vtk: true };
+            RunOptions { progress, ..RunOptions::new(run_dir) };
         if progress {
             eprintln!("sweep: submergence {h} m -> {}", opts.out_dir.display());
         }

@@ -1,13 +1,13 @@
 //! `diagnostics.csv`: the state of the whole run every diagnostics interval, with the books of
 //! the open boundaries and, for a dam break, the front.
 
-use super::observer::{Ending, Findings, Observer};
+use super::observer::{state_error, state_key, Ending, Findings, Observer, Start};
 use crate::case::Case;
 use crate::CaseError;
 use sph_analysis::front::front_position;
 use sph_analysis::summary::summary;
 use sph_boundary::open::Exchange;
-use sph_core::Real;
+use sph_core::{Real, State};
 use sph_io::CsvWriter;
 use sph_solver::Solver;
 use std::path::Path;
@@ -53,7 +53,7 @@ pub(super) struct Diagnostics<'a> {
 }
 
 impl<'a> Diagnostics<'a> {
-    pub(super) fn create(case: &'a Case, dir: &Path) -> Result<Self, CaseError> {
+    pub(super) fn create(case: &'a Case, dir: &Path, start: Start) -> Result<Self, CaseError> {
         let mut header = COLUMNS.to_vec();
         if case.front.is_some() {
             header.push("front_x");
@@ -61,12 +61,41 @@ impl<'a> Diagnostics<'a> {
         if case.refinement.is_some() {
             header.extend_from_slice(&REFINEMENT_COLUMNS);
         }
-        let csv = CsvWriter::create(&dir.join("diagnostics.csv"), &header)?;
-        Ok(Self { case, csv, row: Vec::with_capacity(header.len()), last_books: (0.0, Exchange::default()) })
+        let key = state_key(NAME);
+        let csv = start.csv(&dir.join("diagnostics.csv"), &header, &format!("{key}.csv"))?;
+        let last_books = match start {
+            Start::Fresh => (0.0, Exchange::default()),
+            Start::Resume(s) => {
+                let r = s.reals_n(&format!("{key}.books"), 3).map_err(state_error)?;
+                let c = s.counts(&format!("{key}.book_counts")).map_err(state_error)?;
+                let [created, removed] = c else {
+                    return Err(state_error(sph_core::CoreError::State {
+                        key: format!("{key}.book_counts"),
+                        problem: format!("holds {} counts, expected 2", c.len()),
+                    }));
+                };
+                (r[0], Exchange { created: *created, removed: *removed, mass_in: r[1], mass_out: r[2] })
+            }
+        };
+        Ok(Self { case, csv, row: Vec::with_capacity(header.len()), last_books })
     }
 }
 
+const NAME: &str = "diagnostics";
+
 impl<const D: usize> Observer<D> for Diagnostics<'_> {
+    fn name(&self) -> &'static str {
+        NAME
+    }
+
+    fn save_state(&mut self, key: &str, s: &mut State) -> Result<(), CaseError> {
+        s.put_count(format!("{key}.csv"), self.csv.flushed_len()?);
+        let (t, b) = self.last_books;
+        s.put_reals(format!("{key}.books"), &[t, b.mass_in, b.mass_out]);
+        s.put_counts(format!("{key}.book_counts"), &[b.created, b.removed]);
+        Ok(())
+    }
+
     fn interval(&self) -> Real {
         self.case.diagnostics_interval
     }

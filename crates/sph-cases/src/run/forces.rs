@@ -5,11 +5,11 @@
 //! fz_pressure], fx_viscous, fy_viscous[, fz_viscous][, cd, cl]`; drag is along x, lift along
 //! the vertical axis.
 
-use super::observer::{Ending, Findings, Observer};
+use super::observer::{state_error, state_key, Ending, Findings, Observer, Start};
 use crate::case::Case;
 use crate::CaseError;
 use sph_analysis::loads::coefficient_scale;
-use sph_core::Real;
+use sph_core::{Real, State, Vector};
 use sph_io::CsvWriter;
 use sph_solver::{BodyLoad, Solver};
 use std::path::Path;
@@ -29,7 +29,12 @@ pub(super) struct ForceLog<const D: usize> {
 impl<const D: usize> ForceLog<D> {
     /// The log of a case with bodies; `None` without bodies. When the wall model gives no
     /// loads (a repulsive force) the run says so on stderr and writes no file.
-    pub(super) fn create(case: &Case, dir: &Path, available: bool) -> Result<Option<Self>, CaseError> {
+    pub(super) fn create(
+        case: &Case,
+        dir: &Path,
+        available: bool,
+        start: Start,
+    ) -> Result<Option<Self>, CaseError> {
         let bodies = case.geometry.bodies.len();
         if bodies == 0 {
             return Ok(None);
@@ -57,11 +62,24 @@ impl<const D: usize> ForceLog<D> {
                 .map(|b| coefficient_scale(case.rho0, f.speed, b.reference_length()))
                 .collect()
         });
-        let csv = CsvWriter::create(&dir.join("forces.csv"), &header)?;
+        let key = state_key(NAME);
+        let csv = start.csv(&dir.join("forces.csv"), &header, &format!("{key}.csv"))?;
+        let (mut sums, mut span) = (vec![BodyLoad::default(); bodies], 0.0);
+        if let Start::Resume(s) = start {
+            let width = 3 * D + 3;
+            let v = s.reals_n(&format!("{key}.sums"), width * bodies + 1).map_err(state_error)?;
+            for (sum, c) in sums.iter_mut().zip(v.chunks_exact(width)) {
+                sum.force = Vector::<D>::from_column_slice(&c[..D]);
+                sum.pressure = Vector::<D>::from_column_slice(&c[D..2 * D]);
+                sum.viscous = Vector::<D>::from_column_slice(&c[2 * D..3 * D]);
+                sum.moment.copy_from_slice(&c[3 * D..]);
+            }
+            span = v[width * bodies];
+        }
         Ok(Some(Self {
             csv,
-            sums: vec![BodyLoad::default(); bodies],
-            span: 0.0,
+            sums,
+            span,
             scale,
             row: Vec::new(),
             interval: case.diagnostics_interval,
@@ -69,7 +87,24 @@ impl<const D: usize> ForceLog<D> {
     }
 }
 
+const NAME: &str = "forces";
+
 impl<const D: usize> Observer<D> for ForceLog<D> {
+    fn name(&self) -> &'static str {
+        NAME
+    }
+
+    fn save_state(&mut self, key: &str, s: &mut State) -> Result<(), CaseError> {
+        s.put_count(format!("{key}.csv"), self.csv.flushed_len()?);
+        let mut v: Vec<Real> = Vec::new();
+        for sum in &self.sums {
+            v.extend(sum.force.iter().chain(sum.pressure.iter()).chain(sum.viscous.iter()).chain(&sum.moment));
+        }
+        v.push(self.span);
+        s.put_reals(format!("{key}.sums"), &v);
+        Ok(())
+    }
+
     fn interval(&self) -> Real {
         self.interval
     }

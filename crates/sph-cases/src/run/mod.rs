@@ -6,6 +6,7 @@
 //! A run that goes unstable stops with the solver's message after every observer has written
 //! its last row and a last snapshot; everything written so far stays readable.
 
+mod checkpoint;
 mod diagnostics;
 mod forces;
 mod observer;
@@ -13,7 +14,8 @@ mod outputs;
 mod validation;
 mod wave_train;
 
-pub use observer::{Ending, Findings, Observer};
+pub use checkpoint::{checkpoint_dir, checkpoints, CheckpointEvery, DEFAULT_CHECKPOINT_WALL};
+pub use observer::{state_error, Ending, Findings, Observer, Start};
 pub use outputs::gauge_level;
 pub use wave_train::{wave_field, wave_report};
 
@@ -24,9 +26,13 @@ use indicatif::{ProgressBar, ProgressStyle};
 use sph_analysis::front::FrontError;
 use sph_analysis::hydrostatic::PressureBin;
 use sph_analysis::wave_train::WaveReport;
-use sph_core::Real;
+use checkpoint::Checkpointer;
+use observer::state_key;
+use sph_core::{Real, State};
 use sph_solver::Solver;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// How to run a case.
@@ -42,6 +48,27 @@ pub struct RunOptions {
     pub end_time: Option<Real>,
     /// Write VTK snapshots.
     pub write_vtk: bool,
+    /// When to write checkpoints (default: every 10 minutes of wall-clock time).
+    pub checkpoint: CheckpointEvery,
+    /// Set (by a signal handler, or a test) to stop the run at the end of the current step
+    /// with a checkpoint; the run then returns [`CaseError::Interrupted`].
+    pub interrupt: Option<Arc<AtomicBool>>,
+}
+
+impl RunOptions {
+    /// A run into `out_dir` without progress bar, step limit or end-time override, with VTK
+    /// snapshots and the default checkpoints.
+    pub fn new(out_dir: impl Into<PathBuf>) -> Self {
+        Self {
+            out_dir: out_dir.into(),
+            progress: false,
+            max_steps: None,
+            end_time: None,
+            write_vtk: true,
+            checkpoint: CheckpointEvery::default(),
+            interrupt: None,
+        }
+    }
 }
 
 /// What a finished run reports.
@@ -86,8 +113,64 @@ pub fn run_file_with(
 /// Runs a validated case; `case_dir` resolves relative paths in the case.
 pub fn run_case(case: &Case, case_dir: &Path, opts: &RunOptions) -> Result<RunReport, CaseError> {
     match case.dimension {
-        2 => run_dim::<2>(case, case_dir, opts),
-        3 => run_dim::<3>(case, case_dir, opts),
+        2 => run_dim::<2>(case, case_dir, opts, None),
+        3 => run_dim::<3>(case, case_dir, opts, None),
+        d => Err(CaseError::invalid("dimension", d, "2 or 3")),
+    }
+}
+
+/// How to resume a run folder.
+#[derive(Debug, Clone, Default)]
+pub struct ResumeOptions {
+    /// Show a progress bar on the terminal.
+    pub progress: bool,
+    /// Resume from this checkpoint file instead of the folder's newest.
+    pub from: Option<PathBuf>,
+    /// As [`RunOptions::interrupt`].
+    pub interrupt: Option<Arc<AtomicBool>>,
+}
+
+/// Continues the run in `run_dir` from its newest checkpoint (or `ropts.from`), in the same
+/// folder: the case, its options and every output continue where the checkpoint left them,
+/// and the steps taken are those the run would have taken without the interruption.
+pub fn resume(run_dir: &Path, ropts: &ResumeOptions) -> Result<RunReport, CaseError> {
+    let refuse = |message: String| CaseError::Resume { run_dir: run_dir.display().to_string(), message };
+    let path = match &ropts.from {
+        Some(p) => p.clone(),
+        None => match checkpoints(run_dir)?.pop() {
+            Some((_, p)) => p,
+            None => {
+                return Err(refuse(format!(
+                    "no checkpoint in {} (the run stopped before its first one: run the case again)",
+                    checkpoint_dir(run_dir).display()
+                )))
+            }
+        },
+    };
+    let state = sph_io::read_checkpoint(&path).map_err(|e| {
+        let older = checkpoints(run_dir).ok().and_then(|c| c.into_iter().rev().map(|(_, p)| p).find(|p| *p != path));
+        let hint = older.map_or(String::new(), |p| {
+            format!("; the previous checkpoint can be used with `--from {}`", p.display())
+        });
+        refuse(format!("{e}{hint}"))
+    })?;
+    let text = |key: &str| state.text(key).map(str::to_string).map_err(|e| refuse(format!("{}: {e}", path.display())));
+    let case = Case::from_ron(&text("run.case")?).map_err(|e| refuse(format!("the case in {}: {e}", path.display())))?;
+    let case_dir = PathBuf::from(text("run.case_dir")?);
+    let end = state.real("run.end_time").map_err(state_error)?;
+    let max_steps = state.count("run.max_steps").map_err(state_error)?;
+    let opts = RunOptions {
+        out_dir: run_dir.to_path_buf(),
+        progress: ropts.progress,
+        max_steps: (max_steps != u64::MAX).then_some(max_steps),
+        end_time: end.is_finite().then_some(end),
+        write_vtk: state.count("run.write_vtk").map_err(state_error)? == 1,
+        checkpoint: CheckpointEvery::restore(&state)?,
+        interrupt: ropts.interrupt.clone(),
+    };
+    match case.dimension {
+        2 => run_dim::<2>(&case, &case_dir, &opts, Some(&state)),
+        3 => run_dim::<3>(&case, &case_dir, &opts, Some(&state)),
         d => Err(CaseError::invalid("dimension", d, "2 or 3")),
     }
 }
@@ -98,55 +181,99 @@ fn observers<'a, const D: usize>(
     case_dir: &Path,
     opts: &RunOptions,
     solver: &Solver<D>,
+    start: Start,
 ) -> Result<Vec<Box<dyn Observer<D> + 'a>>, CaseError> {
     let dir = &opts.out_dir;
     let mut list: Vec<Box<dyn Observer<D> + 'a>> = Vec::new();
     if opts.write_vtk {
-        list.push(Box::new(outputs::Snapshots::create(case, dir)?));
+        list.push(Box::new(outputs::Snapshots::create(case, dir, start)?));
     }
-    list.push(Box::new(diagnostics::Diagnostics::create(case, dir)?));
-    if let Some(g) = outputs::Gauges::create(case, dir)? {
+    list.push(Box::new(diagnostics::Diagnostics::create(case, dir, start)?));
+    if let Some(g) = outputs::Gauges::create(case, dir, start)? {
         list.push(Box::new(g));
     }
-    if let Some(f) = forces::ForceLog::<D>::create(case, dir, solver.model().body_loads().is_some())? {
+    let loads = solver.model().body_loads().is_some();
+    if let Some(f) = forces::ForceLog::<D>::create(case, dir, loads, start)? {
         list.push(Box::new(f));
     }
-    if let Some(w) = wave_train::WaveTrainObserver::create(case, dir, solver)? {
+    if let Some(w) = wave_train::WaveTrainObserver::create(case, dir, solver, start)? {
         list.push(Box::new(w));
     }
-    list.extend(validation::observers::<D>(case, case_dir, dir)?);
+    list.extend(validation::observers::<D>(case, case_dir, dir, start)?);
     list.push(Box::new(outputs::FinalPicture { dir: dir.clone() }));
     Ok(list)
 }
 
-fn run_dim<const D: usize>(case: &Case, case_dir: &Path, opts: &RunOptions) -> Result<RunReport, CaseError> {
+fn run_dim<const D: usize>(
+    case: &Case,
+    case_dir: &Path,
+    opts: &RunOptions,
+    resume: Option<&State>,
+) -> Result<RunReport, CaseError> {
     let (mut solver, info) = build::solver::<D>(case)?;
     let dir = &opts.out_dir;
     std::fs::create_dir_all(dir.join("vtk")).map_err(|e| CaseError::output(dir, e))?;
-    // The case as run, overrides applied: what `sweep --reuse` checks a folder against, and
-    // what reruns the run.
-    let case_path = dir.join("case.ron");
-    std::fs::write(&case_path, case.to_ron()?).map_err(|e| CaseError::output(&case_path, e))?;
-    let mut schedule = Schedule::new(observers::<D>(case, case_dir, opts, &solver)?);
-    schedule.start(&solver)?;
+    let start = match resume {
+        None => {
+            // The case as run, overrides applied: what `sweep --reuse` checks a folder
+            // against, and what reruns the run.
+            let case_path = dir.join("case.ron");
+            std::fs::write(&case_path, case.to_ron()?).map_err(|e| CaseError::output(&case_path, e))?;
+            Start::Fresh
+        }
+        Some(s) => {
+            solver.restore_state(s)?;
+            Start::Resume(s)
+        }
+    };
+    let mut schedule = Schedule::new(observers::<D>(case, case_dir, opts, &solver, start)?);
+    let mut run = RunClock::default();
+    match resume {
+        None => schedule.start(&solver)?,
+        Some(s) => {
+            schedule.restore(s)?;
+            run = RunClock::restore(s)?;
+        }
+    }
+    let mut checkpoints = Checkpointer::new(opts.checkpoint, dir, resume)?;
     let end_time = opts.end_time.unwrap_or(case.end_time);
     let mut progress = Progress::new(opts.progress, end_time);
     let start = Instant::now();
-    let mut particle_steps: Real = 0.0;
     let result = loop {
         if solver.time() >= end_time || opts.max_steps.is_some_and(|m| solver.steps() >= m) {
             break Ok(());
         }
         let n = solver.particles().len() as Real;
         if let Err(e) = solver.step() {
-            break Err(e);
+            break Err(e.into());
         }
-        particle_steps += n;
+        run.particle_steps += n;
         schedule.after_step(&solver)?;
-        progress.show(&solver, particle_steps / start.elapsed().as_secs_f64());
+        let interrupted = opts.interrupt.as_ref().is_some_and(|f| f.load(Ordering::Relaxed));
+        if interrupted || checkpoints.due(solver.time()) {
+            let mut s = State::new();
+            let clock = RunClock { wall_seconds: run.wall_seconds + start.elapsed().as_secs_f64(), ..run };
+            save_run(&mut s, case, case_dir, opts, &clock)?;
+            solver.save_state(&mut s);
+            schedule.save_state(&mut s)?;
+            let path = checkpoints.write(&mut s, solver.time(), solver.steps())?;
+            if interrupted {
+                break Err(CaseError::Interrupted {
+                    time: solver.time(),
+                    step: solver.steps(),
+                    checkpoint: path.display().to_string(),
+                    run_dir: dir.display().to_string(),
+                });
+            }
+        }
+        progress.show(&solver, run.particle_steps / (run.wall_seconds + start.elapsed().as_secs_f64()));
     };
-    let wall_seconds = start.elapsed().as_secs_f64();
+    let wall_seconds = run.wall_seconds + start.elapsed().as_secs_f64();
     progress.finish();
+    if let Err(e @ CaseError::Interrupted { .. }) = result {
+        // Files are flushed by the checkpoint; nothing is measured of a run cut short.
+        return Err(e);
+    }
     let ending = if result.is_ok() { Ending::Finished } else { Ending::Unstable };
     let findings = schedule.finish(&solver, ending)?;
     result?;
@@ -155,12 +282,39 @@ fn run_dim<const D: usize>(case: &Case, case_dir: &Path, opts: &RunOptions) -> R
         steps: solver.steps(),
         time: solver.time(),
         wall_seconds,
-        throughput: if wall_seconds > 0.0 { particle_steps / wall_seconds } else { 0.0 },
+        throughput: if wall_seconds > 0.0 { run.particle_steps / wall_seconds } else { 0.0 },
         front: findings.front,
         hydrostatic: findings.hydrostatic,
         waves: findings.waves,
         description: solver.describe(),
     })
+}
+
+/// The run's own books across restarts: particle-steps taken and wall-clock time spent, s.
+#[derive(Debug, Clone, Copy, Default)]
+struct RunClock {
+    particle_steps: Real,
+    wall_seconds: Real,
+}
+
+impl RunClock {
+    fn restore(s: &State) -> Result<Self, CaseError> {
+        let v = s.reals_n("run.clock", 2).map_err(state_error)?;
+        Ok(Self { particle_steps: v[0], wall_seconds: v[1] })
+    }
+}
+
+/// What a checkpoint needs besides the solver and the observers: the case as run, the folder
+/// its relative paths are read from, the options and the run's books.
+fn save_run(s: &mut State, case: &Case, case_dir: &Path, opts: &RunOptions, clock: &RunClock) -> Result<(), CaseError> {
+    s.put_text("run.case", &case.to_ron()?);
+    let case_dir = std::path::absolute(case_dir).unwrap_or_else(|_| case_dir.to_path_buf());
+    s.put_text("run.case_dir", &case_dir.to_string_lossy());
+    s.put_real("run.end_time", opts.end_time.unwrap_or(Real::INFINITY));
+    s.put_count("run.max_steps", opts.max_steps.unwrap_or(u64::MAX));
+    s.put_count("run.write_vtk", opts.write_vtk as u64);
+    s.put_reals("run.clock", &[clock.particle_steps, clock.wall_seconds]);
+    Ok(())
 }
 
 /// The observers and when each is due next.
@@ -174,6 +328,36 @@ impl<'a, const D: usize> Schedule<'a, D> {
     fn new(observers: Vec<Box<dyn Observer<D> + 'a>>) -> Self {
         let due = observers.iter().map(|o| (o.interval(), Real::NEG_INFINITY)).collect();
         Self { observers, due }
+    }
+
+    /// Writes the observers' names, when each is due and each one's own state.
+    fn save_state(&mut self, s: &mut State) -> Result<(), CaseError> {
+        let names: Vec<&str> = self.observers.iter().map(|o| o.name()).collect();
+        s.put_text("schedule.names", &names.join(","));
+        s.put_reals("schedule.due", &self.due.iter().flat_map(|&(n, l)| [n, l]).collect::<Vec<_>>());
+        for o in &mut self.observers {
+            let key = state_key(o.name());
+            o.save_state(&key, s)?;
+        }
+        Ok(())
+    }
+
+    /// Reads back when each observer is due (the observers read their own state when made).
+    fn restore(&mut self, s: &State) -> Result<(), CaseError> {
+        let names: Vec<&str> = self.observers.iter().map(|o| o.name()).collect();
+        let saved = s.text("schedule.names").map_err(state_error)?;
+        if saved != names.join(",") {
+            return Err(CaseError::invalid(
+                "schedule.names",
+                saved,
+                format!("the observers of this run: {}", names.join(",")),
+            ));
+        }
+        let due = s.reals_n("schedule.due", 2 * self.due.len()).map_err(state_error)?;
+        for (d, v) in self.due.iter_mut().zip(due.chunks_exact(2)) {
+            *d = (v[0], v[1]);
+        }
+        Ok(())
     }
 
     /// The first observation, of the initial state.

@@ -10,8 +10,10 @@ use crate::CaseError;
 use sph_analysis::front::FrontError;
 use sph_analysis::hydrostatic::PressureBin;
 use sph_analysis::wave_train::WaveReport;
-use sph_core::Real;
+use sph_core::{Real, State};
+use sph_io::CsvWriter;
 use sph_solver::Solver;
+use std::path::Path;
 
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -34,8 +36,43 @@ pub struct Findings {
     pub waves: Option<WaveReport>,
 }
 
+/// Where the observers of a run start: a fresh run, or a run resumed from a checkpoint, in
+/// which each observer finds its own state under its name.
+#[derive(Debug, Clone, Copy)]
+pub enum Start<'s> {
+    /// A new run: files are created.
+    Fresh,
+    /// A resumed run: files are cut back to their length at the checkpoint and continued,
+    /// sums in progress read back.
+    Resume(&'s State),
+}
+
+impl Start<'_> {
+    /// The CSV file `path` with `header`: created, or reopened at the length the checkpoint
+    /// recorded under `key`.
+    pub fn csv(&self, path: &Path, header: &[&str], key: &str) -> Result<CsvWriter, CaseError> {
+        Ok(match self {
+            Start::Fresh => CsvWriter::create(path, header)?,
+            Start::Resume(s) => CsvWriter::resume(path, header, s.count(key).map_err(state_error)?)?,
+        })
+    }
+}
+
+/// A saved state that does not fit the run (a record missing, of the wrong type or size).
+pub fn state_error(e: sph_core::CoreError) -> CaseError {
+    CaseError::Solver(e.into())
+}
+
 /// One output or measure of a run.
 pub trait Observer<const D: usize> {
+    /// A short name, unique among the observers of a run: the key of its saved state.
+    fn name(&self) -> &'static str;
+
+    /// Writes what the observer needs to continue after a restart (the length of its files,
+    /// sums in progress) under `key`, after flushing its files. An observer made again with
+    /// [`Start::Resume`] reads it back.
+    fn save_state(&mut self, key: &str, s: &mut State) -> Result<(), CaseError>;
+
     /// Simulated time between observations, s (default infinite: never during the run, for an
     /// observer that only writes at the end).
     fn interval(&self) -> Real {
@@ -69,4 +106,9 @@ pub trait Observer<const D: usize> {
     fn finish(&mut self, _s: &Solver<D>, _ending: Ending, _findings: &mut Findings) -> Result<(), CaseError> {
         Ok(())
     }
+}
+
+/// The key under which the observer `name` keeps its saved state.
+pub fn state_key(name: &str) -> String {
+    format!("observer.{name}")
 }

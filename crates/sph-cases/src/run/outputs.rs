@@ -1,11 +1,11 @@
 //! Observers that write the state of a run: VTK snapshots, the gauges and the picture of the
 //! final state.
 
-use super::observer::{Ending, Findings, Observer};
+use super::observer::{state_error, state_key, Ending, Findings, Observer, Start};
 use crate::case::{Case, Gauge, KernelName};
 use crate::CaseError;
 use sph_analysis::gauge::{self, water_level};
-use sph_core::{ParticleKind, ParticleSet, Real};
+use sph_core::{ParticleKind, ParticleSet, Real, State};
 use sph_io::{scatter_field_plot, write_vtu, CsvWriter, PvdSeries};
 use sph_kernels::{CubicSpline, QuinticSpline, WendlandC2};
 use sph_solver::Solver;
@@ -20,17 +20,43 @@ pub(super) struct Snapshots {
 }
 
 impl Snapshots {
-    pub(super) fn create(case: &Case, dir: &Path) -> Result<Self, CaseError> {
-        Ok(Self {
-            dir: dir.to_path_buf(),
-            pvd: PvdSeries::new(dir, "particles")?,
-            written: 0,
-            interval: case.output_interval,
-        })
+    pub(super) fn create(case: &Case, dir: &Path, start: Start) -> Result<Self, CaseError> {
+        let (pvd, written) = match start {
+            Start::Fresh => (PvdSeries::new(dir, "particles")?, 0),
+            Start::Resume(s) => {
+                let key = state_key(SNAPSHOTS);
+                let times = s.reals(&format!("{key}.times")).map_err(state_error)?;
+                let names = s.text(&format!("{key}.files")).map_err(state_error)?;
+                let names: Vec<&str> = if names.is_empty() { Vec::new() } else { names.split('\n').collect() };
+                if names.len() != times.len() {
+                    return Err(state_error(sph_core::CoreError::State {
+                        key: format!("{key}.files"),
+                        problem: format!("names {} files for {} times", names.len(), times.len()),
+                    }));
+                }
+                let entries = times.iter().zip(names).map(|(&t, n)| (t, n.to_string())).collect();
+                (PvdSeries::resume(dir, "particles", entries)?, times.len())
+            }
+        };
+        Ok(Self { dir: dir.to_path_buf(), pvd, written, interval: case.output_interval })
     }
 }
 
+const SNAPSHOTS: &str = "snapshots";
+
 impl<const D: usize> Observer<D> for Snapshots {
+    fn name(&self) -> &'static str {
+        SNAPSHOTS
+    }
+
+    /// The series so far; the .vtu files are complete when written (renamed into place).
+    fn save_state(&mut self, key: &str, s: &mut State) -> Result<(), CaseError> {
+        let e = self.pvd.entries();
+        s.put_reals(format!("{key}.times"), &e.iter().map(|(t, _)| *t).collect::<Vec<_>>());
+        s.put_text(format!("{key}.files"), &e.iter().map(|(_, n)| n.as_str()).collect::<Vec<_>>().join("\n"));
+        Ok(())
+    }
+
     fn interval(&self) -> Real {
         self.interval
     }
@@ -69,18 +95,29 @@ pub(super) struct Gauges<'a> {
 
 impl<'a> Gauges<'a> {
     /// The gauges of a case; `None` for a case without any.
-    pub(super) fn create(case: &'a Case, dir: &Path) -> Result<Option<Self>, CaseError> {
+    pub(super) fn create(case: &'a Case, dir: &Path, start: Start) -> Result<Option<Self>, CaseError> {
         if case.gauges.is_empty() {
             return Ok(None);
         }
         let names: Vec<&str> =
             std::iter::once("t").chain(case.gauges.iter().map(|g| g.name.as_str())).collect();
-        let csv = CsvWriter::create(&dir.join("gauges.csv"), &names)?;
+        let csv = start.csv(&dir.join("gauges.csv"), &names, &format!("{}.csv", state_key(GAUGES)))?;
         Ok(Some(Self { case, csv, row: Vec::with_capacity(names.len()) }))
     }
 }
 
+const GAUGES: &str = "gauges";
+
 impl<const D: usize> Observer<D> for Gauges<'_> {
+    fn name(&self) -> &'static str {
+        GAUGES
+    }
+
+    fn save_state(&mut self, key: &str, s: &mut State) -> Result<(), CaseError> {
+        s.put_count(format!("{key}.csv"), self.csv.flushed_len()?);
+        Ok(())
+    }
+
     fn interval(&self) -> Real {
         self.case.diagnostics_interval
     }
@@ -106,6 +143,15 @@ pub(super) struct FinalPicture {
 }
 
 impl<const D: usize> Observer<D> for FinalPicture {
+    fn name(&self) -> &'static str {
+        "final_picture"
+    }
+
+    /// Draws only at the end, from the final state: nothing to keep.
+    fn save_state(&mut self, _key: &str, _s: &mut State) -> Result<(), CaseError> {
+        Ok(())
+    }
+
     fn finish(&mut self, s: &Solver<D>, ending: Ending, _findings: &mut Findings) -> Result<(), CaseError> {
         if ending == Ending::Unstable {
             return Ok(());

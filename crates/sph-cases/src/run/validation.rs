@@ -2,12 +2,12 @@
 //! dam-break front against Martin & Moyce, and the hydrostatic profile of still water. The wave
 //! train has its own module ([`super::wave_train`]).
 
-use super::observer::{Ending, Findings, Observer};
+use super::observer::{state_error, state_key, Ending, Findings, Observer, Start};
 use crate::case::{Case, Validation};
 use crate::CaseError;
 use sph_analysis::front::{dam_break_front_error, front_position};
 use sph_analysis::hydrostatic::hydrostatic_profile;
-use sph_core::Real;
+use sph_core::{Real, State};
 use sph_io::{line_plot, CsvTable, Series};
 use sph_solver::Solver;
 use std::path::{Path, PathBuf};
@@ -17,6 +17,7 @@ pub(super) fn observers<'a, const D: usize>(
     case: &'a Case,
     case_dir: &Path,
     dir: &Path,
+    start: Start,
 ) -> Result<Vec<Box<dyn Observer<D> + 'a>>, CaseError> {
     let mut out: Vec<Box<dyn Observer<D> + 'a>> = Vec::new();
     match &case.validation {
@@ -25,6 +26,13 @@ pub(super) fn observers<'a, const D: usize>(
                 return Err(CaseError::invalid("front", "None", "a front is required by DamBreakFront"));
             };
             let reference = CsvTable::read(&case_dir.join(reference))?.pairs();
+            let series = match start {
+                Start::Fresh => Vec::new(),
+                Start::Resume(s) => {
+                    let v = s.reals(&format!("{}.series", state_key(FRONT))).map_err(state_error)?;
+                    v.chunks_exact(2).map(|c| (c[0], c[1])).collect()
+                }
+            };
             out.push(Box::new(FrontValidation {
                 dir: dir.to_path_buf(),
                 wall_x: front.wall_x,
@@ -34,7 +42,7 @@ pub(super) fn observers<'a, const D: usize>(
                 t_range: *t_range,
                 interval: case.diagnostics_interval,
                 reference,
-                series: Vec::new(),
+                series,
             }));
         }
         Some(Validation::Hydrostatic) => {
@@ -61,7 +69,18 @@ struct FrontValidation {
     series: Vec<(Real, Real)>,
 }
 
+const FRONT: &str = "front_validation";
+
 impl<const D: usize> Observer<D> for FrontValidation {
+    fn name(&self) -> &'static str {
+        FRONT
+    }
+
+    fn save_state(&mut self, key: &str, s: &mut State) -> Result<(), CaseError> {
+        s.put_reals(format!("{key}.series"), &self.series.iter().flat_map(|&(t, x)| [t, x]).collect::<Vec<_>>());
+        Ok(())
+    }
+
     fn interval(&self) -> Real {
         self.interval
     }
@@ -108,6 +127,15 @@ struct HydrostaticValidation<'a> {
 }
 
 impl<const D: usize> Observer<D> for HydrostaticValidation<'_> {
+    fn name(&self) -> &'static str {
+        "hydrostatic_validation"
+    }
+
+    /// Measures only the final state: nothing to keep.
+    fn save_state(&mut self, _key: &str, _s: &mut State) -> Result<(), CaseError> {
+        Ok(())
+    }
+
     fn finish(&mut self, s: &Solver<D>, ending: Ending, findings: &mut Findings) -> Result<(), CaseError> {
         if ending == Ending::Unstable {
             return Ok(());

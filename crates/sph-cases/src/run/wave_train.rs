@@ -3,7 +3,7 @@
 //! the end the measure of `sph_analysis::wave_train` is written out as free_surface.csv and
 //! .png, waves.csv, current.csv and .png, paths.csv and .png and streamlines.png.
 
-use super::observer::{Ending, Findings, Observer};
+use super::observer::{state_error, state_key, Ending, Findings, Observer, Start};
 use crate::case::{Case, PathRelease, Validation};
 use crate::CaseError;
 use sph_analysis::current::MeanField;
@@ -11,7 +11,7 @@ use sph_analysis::loads::TimeMean;
 use sph_analysis::paths::Paths;
 use sph_analysis::wave_train::{measure_wave_train, WaveReport, WaveSetup};
 use sph_analysis::waves::{surface_elevation, ElevationMean};
-use sph_core::Real;
+use sph_core::{Real, State};
 use sph_geometry::polygon_area;
 use sph_io::{line_plot, CsvWriter, Series};
 use sph_solver::Solver;
@@ -51,6 +51,7 @@ impl<'a> WaveTrainObserver<'a> {
         case: &'a Case,
         dir: &Path,
         solver: &Solver<D>,
+        start: Start,
     ) -> Result<Option<Self>, CaseError> {
         let Some(Validation::WaveTrain { level, steady_from, x_range, paths, paths_release, .. }) =
             &case.validation
@@ -58,28 +59,66 @@ impl<'a> WaveTrainObserver<'a> {
             return Ok(None);
         };
         let starts: Vec<[Real; 2]> = paths.iter().map(|p| [p[0], p[1]]).collect();
-        let followed = (*paths_release == PathRelease::Start).then(|| {
-            let mut followed = Paths::choose(solver.particles(), &starts);
-            followed.record(solver.particles(), solver.time());
-            followed
-        });
+        let mut field = wave_field(case, *level, *x_range);
+        let (surface, followed, load) = match start {
+            Start::Fresh => {
+                let followed = (*paths_release == PathRelease::Start).then(|| {
+                    let mut followed = Paths::choose(solver.particles(), &starts);
+                    followed.record(solver.particles(), solver.time());
+                    followed
+                });
+                (ElevationMean::default(), followed, TimeMean::default())
+            }
+            Start::Resume(s) => {
+                let key = state_key(NAME);
+                field.restore_state(&format!("{key}.field"), s).map_err(state_error)?;
+                let released = s.count(&format!("{key}.released")).map_err(state_error)? == 1;
+                let followed = if released {
+                    Some(Paths::restore_state(&format!("{key}.paths"), s).map_err(state_error)?)
+                } else {
+                    None
+                };
+                (
+                    ElevationMean::restore_state(&format!("{key}.surface"), s).map_err(state_error)?,
+                    followed,
+                    TimeMean::restore_state(&format!("{key}.load"), s).map_err(state_error)?,
+                )
+            }
+        };
         Ok(Some(Self {
             case,
             dir: dir.to_path_buf(),
             level: *level,
             steady_from: *steady_from,
             x_range: *x_range,
-            surface: ElevationMean::default(),
-            field: wave_field(case, *level, *x_range),
+            surface,
+            field,
             starts,
             paths: followed,
             release: *paths_release,
-            load: TimeMean::default(),
+            load,
         }))
     }
 }
 
+const NAME: &str = "wave_train";
+
 impl<const D: usize> Observer<D> for WaveTrainObserver<'_> {
+    fn name(&self) -> &'static str {
+        NAME
+    }
+
+    fn save_state(&mut self, key: &str, s: &mut State) -> Result<(), CaseError> {
+        self.field.save_state(&format!("{key}.field"), s);
+        self.surface.save_state(&format!("{key}.surface"), s);
+        self.load.save_state(&format!("{key}.load"), s);
+        s.put_count(format!("{key}.released"), self.paths.is_some() as u64);
+        if let Some(p) = &self.paths {
+            p.save_state(&format!("{key}.paths"), s);
+        }
+        Ok(())
+    }
+
     fn interval(&self) -> Real {
         self.case.diagnostics_interval
     }
