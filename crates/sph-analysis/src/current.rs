@@ -17,7 +17,10 @@ impl MeanField {
     /// Writes the sums under `prefix` (a checkpoint); the grid itself follows from the case.
     pub fn save_state(&self, prefix: &str, s: &mut State) {
         s.put_reals(format!("{prefix}.sums"), &self.sums.iter().flat_map(|(uw, _)| *uw).collect::<Vec<_>>());
-        s.put_counts(format!("{prefix}.counts"), &self.sums.iter().map(|(_, n)| *n as u64).collect::<Vec<_>>());
+        s.put_counts(
+            format!("{prefix}.counts"),
+            &self.sums.iter().map(|(_, n)| *n as u64).collect::<Vec<_>>(),
+        );
     }
 
     /// Reads back into this field (made with the same grid) what [`MeanField::save_state`]

@@ -32,14 +32,18 @@ impl Paths {
     /// Writes the followed ids and their trajectories under `prefix` (a checkpoint).
     pub fn save_state(&self, prefix: &str, s: &mut State) {
         s.put_counts(format!("{prefix}.ids"), &self.ids.iter().map(|i| i.0).collect::<Vec<_>>());
-        s.put_counts(format!("{prefix}.lengths"), &self.points.iter().map(|p| p.len() as u64).collect::<Vec<_>>());
+        s.put_counts(
+            format!("{prefix}.lengths"),
+            &self.points.iter().map(|p| p.len() as u64).collect::<Vec<_>>(),
+        );
         let flat: Vec<Real> = self.points.iter().flatten().flat_map(|&(t, x, z)| [t, x, z]).collect();
         s.put_reals(format!("{prefix}.points"), &flat);
     }
 
     /// Reads back what [`Paths::save_state`] wrote.
     pub fn restore_state(prefix: &str, s: &State) -> sph_core::Result<Self> {
-        let ids: Vec<_> = s.counts(&format!("{prefix}.ids"))?.iter().map(|&i| sph_core::ParticleId(i)).collect();
+        let ids: Vec<_> =
+            s.counts(&format!("{prefix}.ids"))?.iter().map(|&i| sph_core::ParticleId(i)).collect();
         let key = format!("{prefix}.lengths");
         let lengths = s.counts(&key)?;
         let total = lengths.iter().try_fold(0u64, |a, &n| a.checked_add(n));

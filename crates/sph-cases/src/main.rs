@@ -5,9 +5,9 @@ use sph_cases::overrides::parse_assignment;
 use sph_cases::run::{run_file_with, CheckpointEvery, ResumeOptions, RunOptions};
 use sph_cases::CaseError;
 use std::path::PathBuf;
+use std::process::ExitCode;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-use std::process::ExitCode;
 
 /// Prints a line to stdout, as `println!` does, except that a reader that has gone away
 /// (`sph-cases ... | head`) ends the program quietly, as Unix tools do, instead of a panic.
@@ -368,7 +368,10 @@ fn interrupt_flag() -> Result<Arc<AtomicBool>, String> {
 }
 
 /// The end of a run: its report, or the message of an interrupted run and exit status 130.
-fn finish_run(r: Result<sph_cases::run::RunReport, CaseError>, out_dir: &std::path::Path) -> Result<(), String> {
+fn finish_run(
+    r: Result<sph_cases::run::RunReport, CaseError>,
+    out_dir: &std::path::Path,
+) -> Result<(), String> {
     match r {
         Ok(r) => {
             print_report(&r);
@@ -382,9 +385,14 @@ fn finish_run(r: Result<sph_cases::run::RunReport, CaseError>, out_dir: &std::pa
     }
 }
 
-fn resume(run_dir: PathBuf, from: Option<PathBuf>, progress: bool, threads: Option<usize>) -> Result<(), String> {
+fn resume(
+    run_dir: PathBuf,
+    from: Option<PathBuf>,
+    progress: bool,
+    threads: Option<usize>,
+) -> Result<(), String> {
     set_threads(threads)?;
-    let ropts = ResumeOptions { progress, from, interrupt: Some(interrupt_flag()?) };
+    let ropts = ResumeOptions { progress, from, interrupt: Some(interrupt_flag()?), interrupt_at_step: None };
     eprintln!("resuming {}", run_dir.display());
     finish_run(sph_cases::run::resume(&run_dir, &ropts), &run_dir)
 }
@@ -407,6 +415,7 @@ fn run(case: PathBuf, sets: Vec<String>, args: RunArgs) -> Result<(), String> {
         write_vtk: args.write_vtk,
         checkpoint,
         interrupt: Some(interrupt_flag()?),
+        interrupt_at_step: None,
     };
     eprintln!("case {} -> {}", case.display(), out_dir.display());
     finish_run(run_file_with(&case, &sets, &opts), &out_dir)
@@ -492,8 +501,15 @@ fn main() -> ExitCode {
             done(artefact([tank, bodies, channel], out, refine, models, threads))
         }
         Command::Run { case, out, end_time, max_steps, no_vtk, quiet, threads, sets, checkpoint_every } => {
-            let opts =
-                RunArgs { out, end_time, max_steps, write_vtk: !no_vtk, progress: !quiet, threads, checkpoint_every };
+            let opts = RunArgs {
+                out,
+                end_time,
+                max_steps,
+                write_vtk: !no_vtk,
+                progress: !quiet,
+                threads,
+                checkpoint_every,
+            };
             done(run(case, sets, opts))
         }
         Command::Resume { run_dir, from, quiet, threads } => done(resume(run_dir, from, !quiet, threads)),

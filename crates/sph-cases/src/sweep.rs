@@ -119,8 +119,7 @@ pub fn run_sweep(
             rows.push(reused_row(c, h, &run_dir)?);
             continue;
         }
-        let opts =
-            RunOptions { progress, ..RunOptions::new(run_dir) };
+        let opts = RunOptions { progress, ..RunOptions::new(run_dir) };
         if progress {
             eprintln!("sweep: submergence {h} m -> {}", opts.out_dir.display());
         }

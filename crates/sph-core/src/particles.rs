@@ -540,8 +540,14 @@ impl<const D: usize> ParticleSet<D> {
         s.put_bytes(format!("{prefix}.kind"), &kind.iter().map(|k| k.code()).collect::<Vec<_>>());
         s.put_counts(format!("{prefix}.id"), &id.iter().map(|i| i.0).collect::<Vec<_>>());
         let names = |v: Vec<&str>| v.join("\n");
-        s.put_text(format!("{prefix}.scalar_names"), &names(scalars.iter().map(|(n, _)| n.as_str()).collect()));
-        s.put_text(format!("{prefix}.vector_names"), &names(vectors.iter().map(|(n, _)| n.as_str()).collect()));
+        s.put_text(
+            format!("{prefix}.scalar_names"),
+            &names(scalars.iter().map(|(n, _)| n.as_str()).collect()),
+        );
+        s.put_text(
+            format!("{prefix}.vector_names"),
+            &names(vectors.iter().map(|(n, _)| n.as_str()).collect()),
+        );
         for (k, (_, c)) in scalars.iter().enumerate() {
             s.put_reals(format!("{prefix}.scalar.{k}"), c);
         }
@@ -599,9 +605,8 @@ impl<const D: usize> ParticleSet<D> {
         let velocity = s.vectors::<D>(&key("velocity"), Some(n))?;
         let (mass, density, pressure, smoothing_length) =
             (reals("mass")?, reals("density")?, reals("pressure")?, reals("smoothing_length")?);
-        let scalars = (0..self.scalars.len())
-            .map(|k| reals(&format!("scalar.{k}")))
-            .collect::<Result<Vec<_>>>()?;
+        let scalars =
+            (0..self.scalars.len()).map(|k| reals(&format!("scalar.{k}"))).collect::<Result<Vec<_>>>()?;
         let vectors = (0..self.vectors.len())
             .map(|k| s.vectors::<D>(&key(&format!("vector.{k}")), Some(n)))
             .collect::<Result<Vec<_>>>()?;

@@ -108,10 +108,7 @@ impl<'a> Cursor<'a> {
     fn take(&mut self, n: u64, what: &str) -> Result<&'a [u8], String> {
         let left = (self.bytes.len() - self.at) as u64;
         if n > left {
-            return Err(format!(
-                "{what} at byte {} needs {n} bytes, {left} are left",
-                HEADER + self.at
-            ));
+            return Err(format!("{what} at byte {} needs {n} bytes, {left} are left", HEADER + self.at));
         }
         let s = &self.bytes[self.at..self.at + n as usize];
         self.at += n as usize;
@@ -142,7 +139,9 @@ fn decode_records(payload: &[u8]) -> Result<State, String> {
             1 => Record::Counts(data.chunks_exact(8).map(le64).collect()),
             2 => Record::Bytes(data.to_vec()),
             3 => Record::Text(
-                std::str::from_utf8(data).map_err(|_| format!("record `{key}`: the text is not UTF-8"))?.to_string(),
+                std::str::from_utf8(data)
+                    .map_err(|_| format!("record `{key}`: the text is not UTF-8"))?
+                    .to_string(),
             ),
             t => return Err(format!("record `{key}`: unknown type {t} (0 to 3)")),
         };

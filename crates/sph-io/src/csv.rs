@@ -89,13 +89,19 @@ impl CsvWriter {
         if have < length || length < line.len() as u64 {
             return Err(IoError::format(
                 path,
-                format!("has {have} bytes, the checkpoint expects at least {length} (of which the header is {})", line.len()),
+                format!(
+                    "has {have} bytes, the checkpoint expects at least {length} (of which the header is {})",
+                    line.len()
+                ),
             ));
         }
         let mut head = vec![0u8; length as usize];
         f.read_exact(&mut head).map_err(at(path))?;
         if !head.starts_with(line.as_bytes()) {
-            return Err(IoError::format(path, format!("does not start with the header `{}`", header.join(","))));
+            return Err(IoError::format(
+                path,
+                format!("does not start with the header `{}`", header.join(",")),
+            ));
         }
         if head.last() != Some(&b'\n') {
             return Err(IoError::format(path, format!("byte {length} of the checkpoint does not end a row")));

@@ -27,10 +27,11 @@ pub mod ron_path;
 mod vtu;
 mod vtu_read;
 
-pub use checkpoint::{
-    decode_checkpoint, encode_checkpoint, read_checkpoint, write_checkpoint, CHECKPOINT_MAGIC, CHECKPOINT_VERSION,
-};
 pub use crate::csv::{CsvTable, CsvWriter, DEFAULT_FLUSH_EVERY};
+pub use checkpoint::{
+    decode_checkpoint, encode_checkpoint, read_checkpoint, write_checkpoint, CHECKPOINT_MAGIC,
+    CHECKPOINT_VERSION,
+};
 pub use plot::{
     bar_chart, line_plot, scatter_field_plot, BarPanel, Series, SeriesStyle, PLOT_HEIGHT, PLOT_WIDTH,
 };

@@ -192,10 +192,11 @@ impl<const D: usize> VerletList<D> {
 
     /// What the last build was made from, to save with a checkpoint: the positions, the
     /// smoothing lengths of a variable-h build (empty for a uniform one), the radius and the
-    /// kernel support factor. `None` before the first build.
-    pub fn last_build(&self) -> Option<(&[Vector<D>], &[Real], Real, Real)> {
-        self.generation
-            .map(|_| (self.reference.as_slice(), self.reference_h.as_slice(), self.radius, self.kappa))
+    /// kernel support factor, for the particle structure `generation`. `None` before the first
+    /// build, and when the structure has changed since (the next update rebuilds anyway).
+    pub fn last_build(&self, generation: u64) -> Option<(&[Vector<D>], &[Real], Real, Real)> {
+        (self.generation == Some(generation))
+            .then(|| (self.reference.as_slice(), self.reference_h.as_slice(), self.radius, self.kappa))
     }
 
     /// Rebuilds the list from what [`VerletList::last_build`] returned (read back from a

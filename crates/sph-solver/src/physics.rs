@@ -393,10 +393,11 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> For
 
     /// The neighbour list's last build: a restored run rebuilds it from the same positions,
     /// so its rows (and the order of every pair sum), its cells and its next rebuild are those
-    /// of the run that saved it. Everything else the model holds is recomputed at every
-    /// evaluation.
-    fn save_state(&self, prefix: &str, s: &mut State) {
-        match self.search.last_build() {
+    /// of the run that saved it. A list made stale by particles created or removed since its
+    /// build is not saved: both runs rebuild it at the next evaluation. Everything else the
+    /// model holds is recomputed at every evaluation.
+    fn save_state(&self, prefix: &str, particles: &ParticleSet<D>, s: &mut State) {
+        match self.search.last_build(particles.generation()) {
             None => s.put_count(format!("{prefix}.search.built"), 0),
             Some((reference, hs, radius, kappa)) => {
                 s.put_count(format!("{prefix}.search.built"), 1);
@@ -407,7 +408,12 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> For
         }
     }
 
-    fn restore_state(&mut self, prefix: &str, particles: &ParticleSet<D>, s: &State) -> Result<(), SolverError> {
+    fn restore_state(
+        &mut self,
+        prefix: &str,
+        particles: &ParticleSet<D>,
+        s: &State,
+    ) -> Result<(), SolverError> {
         if s.count(&format!("{prefix}.search.built"))? == 0 {
             return Ok(());
         }

@@ -129,7 +129,12 @@ pub trait ForceModel<const D: usize>: Send + Sync {
     }
     /// Writes what the next evaluation depends on beyond the particles (the neighbour list's
     /// last build) under `prefix`, for a checkpoint.
-    fn save_state(&self, prefix: &str, s: &mut State);
+    fn save_state(&self, prefix: &str, particles: &ParticleSet<D>, s: &mut State);
     /// Reads back what [`ForceModel::save_state`] wrote, after the particles were restored.
-    fn restore_state(&mut self, prefix: &str, particles: &ParticleSet<D>, s: &State) -> Result<(), SolverError>;
+    fn restore_state(
+        &mut self,
+        prefix: &str,
+        particles: &ParticleSet<D>,
+        s: &State,
+    ) -> Result<(), SolverError>;
 }

@@ -271,7 +271,7 @@ impl<const D: usize> Solver<D> {
         let l = &self.refined;
         s.put_counts("solver.refined.counts", &[l.splits, l.merges, l.blocked, l.created, l.removed]);
         s.put_reals("solver.refined.mass", &[l.mass_created, l.mass_removed]);
-        self.model.save_state("solver.model", s);
+        self.model.save_state("solver.model", &self.particles, s);
         self.open.save_state("solver.open", s);
         self.integrator.save_state("solver.integrator", s);
     }
@@ -368,5 +368,6 @@ impl<const D: usize> Solver<D> {
 }
 
 fn bad_length(key: &str, got: usize, want: usize) -> SolverError {
-    sph_core::CoreError::State { key: key.into(), problem: format!("holds {got} counts, expected {want}") }.into()
+    sph_core::CoreError::State { key: key.into(), problem: format!("holds {got} counts, expected {want}") }
+        .into()
 }

@@ -60,7 +60,11 @@ impl CheckpointEvery {
             0 if v.is_finite() && v > 0.0 => Ok(CheckpointEvery::Wall(Duration::from_secs_f64(v))),
             1 if v.is_finite() && v > 0.0 => Ok(CheckpointEvery::Simulated(v)),
             2 => Ok(CheckpointEvery::Never),
-            k => Err(CaseError::invalid("run.checkpoint_kind", format!("{k} with {v}"), "0, 1 or 2 with a time > 0")),
+            k => Err(CaseError::invalid(
+                "run.checkpoint_kind",
+                format!("{k} with {v}"),
+                "0, 1 or 2 with a time > 0",
+            )),
         }
     }
 }
@@ -101,7 +105,11 @@ pub(super) struct Checkpointer {
 }
 
 impl Checkpointer {
-    pub(super) fn new(every: CheckpointEvery, run_dir: &Path, resume: Option<&State>) -> Result<Self, CaseError> {
+    pub(super) fn new(
+        every: CheckpointEvery,
+        run_dir: &Path,
+        resume: Option<&State>,
+    ) -> Result<Self, CaseError> {
         let next = match (every, resume) {
             (_, Some(s)) => s.real("run.next_checkpoint").map_err(super::state_error)?,
             (CheckpointEvery::Simulated(t), None) => t,

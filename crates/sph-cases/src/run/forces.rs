@@ -76,14 +76,7 @@ impl<const D: usize> ForceLog<D> {
             }
             span = v[width * bodies];
         }
-        Ok(Some(Self {
-            csv,
-            sums,
-            span,
-            scale,
-            row: Vec::new(),
-            interval: case.diagnostics_interval,
-        }))
+        Ok(Some(Self { csv, sums, span, scale, row: Vec::new(), interval: case.diagnostics_interval }))
     }
 }
 
@@ -98,7 +91,9 @@ impl<const D: usize> Observer<D> for ForceLog<D> {
         s.put_count(format!("{key}.csv"), self.csv.flushed_len()?);
         let mut v: Vec<Real> = Vec::new();
         for sum in &self.sums {
-            v.extend(sum.force.iter().chain(sum.pressure.iter()).chain(sum.viscous.iter()).chain(&sum.moment));
+            v.extend(
+                sum.force.iter().chain(sum.pressure.iter()).chain(sum.viscous.iter()).chain(&sum.moment),
+            );
         }
         v.push(self.span);
         s.put_reals(format!("{key}.sums"), &v);

@@ -22,12 +22,12 @@ pub use wave_train::{wave_field, wave_report};
 use crate::build::{self, BuildInfo};
 use crate::case::Case;
 use crate::CaseError;
+use checkpoint::Checkpointer;
 use indicatif::{ProgressBar, ProgressStyle};
+use observer::state_key;
 use sph_analysis::front::FrontError;
 use sph_analysis::hydrostatic::PressureBin;
 use sph_analysis::wave_train::WaveReport;
-use checkpoint::Checkpointer;
-use observer::state_key;
 use sph_core::{Real, State};
 use sph_solver::Solver;
 use std::path::{Path, PathBuf};
@@ -53,6 +53,9 @@ pub struct RunOptions {
     /// Set (by a signal handler, or a test) to stop the run at the end of the current step
     /// with a checkpoint; the run then returns [`CaseError::Interrupted`].
     pub interrupt: Option<Arc<AtomicBool>>,
+    /// Stop as if interrupted once this many steps are taken (a step budget: batch jobs,
+    /// and the restart tests, which stop a run at a chosen step).
+    pub interrupt_at_step: Option<u64>,
 }
 
 impl RunOptions {
@@ -67,6 +70,7 @@ impl RunOptions {
             write_vtk: true,
             checkpoint: CheckpointEvery::default(),
             interrupt: None,
+            interrupt_at_step: None,
         }
     }
 }
@@ -128,6 +132,8 @@ pub struct ResumeOptions {
     pub from: Option<PathBuf>,
     /// As [`RunOptions::interrupt`].
     pub interrupt: Option<Arc<AtomicBool>>,
+    /// As [`RunOptions::interrupt_at_step`] (steps counted from the start of the run).
+    pub interrupt_at_step: Option<u64>,
 }
 
 /// Continues the run in `run_dir` from its newest checkpoint (or `ropts.from`), in the same
@@ -148,15 +154,31 @@ pub fn resume(run_dir: &Path, ropts: &ResumeOptions) -> Result<RunReport, CaseEr
         },
     };
     let state = sph_io::read_checkpoint(&path).map_err(|e| {
-        let older = checkpoints(run_dir).ok().and_then(|c| c.into_iter().rev().map(|(_, p)| p).find(|p| *p != path));
+        let older =
+            checkpoints(run_dir).ok().and_then(|c| c.into_iter().rev().map(|(_, p)| p).find(|p| *p != path));
         let hint = older.map_or(String::new(), |p| {
             format!("; the previous checkpoint can be used with `--from {}`", p.display())
         });
         refuse(format!("{e}{hint}"))
     })?;
-    let text = |key: &str| state.text(key).map(str::to_string).map_err(|e| refuse(format!("{}: {e}", path.display())));
-    let case = Case::from_ron(&text("run.case")?).map_err(|e| refuse(format!("the case in {}: {e}", path.display())))?;
+    let text = |key: &str| {
+        state.text(key).map(str::to_string).map_err(|e| refuse(format!("{}: {e}", path.display())))
+    };
+    let case = Case::from_ron(&text("run.case")?)
+        .map_err(|e| refuse(format!("the case in {}: {e}", path.display())))?;
     let case_dir = PathBuf::from(text("run.case_dir")?);
+    // A checkpoint of another run (copied in by mistake) would continue that run here.
+    let here = run_dir.join("case.ron");
+    let folder_case =
+        std::fs::read_to_string(&here).map_err(|e| refuse(format!("{}: {e}", here.display())))?;
+    if folder_case != case.to_ron()? {
+        return Err(refuse(format!(
+            "{} holds a checkpoint of case `{}`, which is not the case in {}",
+            path.display(),
+            case.name,
+            here.display()
+        )));
+    }
     let end = state.real("run.end_time").map_err(state_error)?;
     let max_steps = state.count("run.max_steps").map_err(state_error)?;
     let opts = RunOptions {
@@ -167,6 +189,7 @@ pub fn resume(run_dir: &Path, ropts: &ResumeOptions) -> Result<RunReport, CaseEr
         write_vtk: state.count("run.write_vtk").map_err(state_error)? == 1,
         checkpoint: CheckpointEvery::restore(&state)?,
         interrupt: ropts.interrupt.clone(),
+        interrupt_at_step: ropts.interrupt_at_step,
     };
     match case.dimension {
         2 => run_dim::<2>(&case, &case_dir, &opts, Some(&state)),
@@ -249,7 +272,8 @@ fn run_dim<const D: usize>(
         }
         run.particle_steps += n;
         schedule.after_step(&solver)?;
-        let interrupted = opts.interrupt.as_ref().is_some_and(|f| f.load(Ordering::Relaxed));
+        let interrupted = opts.interrupt.as_ref().is_some_and(|f| f.load(Ordering::Relaxed))
+            || opts.interrupt_at_step.is_some_and(|k| solver.steps() >= k);
         if interrupted || checkpoints.due(solver.time()) {
             let mut s = State::new();
             let clock = RunClock { wall_seconds: run.wall_seconds + start.elapsed().as_secs_f64(), ..run };
@@ -306,7 +330,13 @@ impl RunClock {
 
 /// What a checkpoint needs besides the solver and the observers: the case as run, the folder
 /// its relative paths are read from, the options and the run's books.
-fn save_run(s: &mut State, case: &Case, case_dir: &Path, opts: &RunOptions, clock: &RunClock) -> Result<(), CaseError> {
+fn save_run(
+    s: &mut State,
+    case: &Case,
+    case_dir: &Path,
+    opts: &RunOptions,
+    clock: &RunClock,
+) -> Result<(), CaseError> {
     s.put_text("run.case", &case.to_ron()?);
     let case_dir = std::path::absolute(case_dir).unwrap_or_else(|_| case_dir.to_path_buf());
     s.put_text("run.case_dir", &case_dir.to_string_lossy());

@@ -27,7 +27,8 @@ impl Snapshots {
                 let key = state_key(SNAPSHOTS);
                 let times = s.reals(&format!("{key}.times")).map_err(state_error)?;
                 let names = s.text(&format!("{key}.files")).map_err(state_error)?;
-                let names: Vec<&str> = if names.is_empty() { Vec::new() } else { names.split('\n').collect() };
+                let names: Vec<&str> =
+                    if names.is_empty() { Vec::new() } else { names.split('\n').collect() };
                 if names.len() != times.len() {
                     return Err(state_error(sph_core::CoreError::State {
                         key: format!("{key}.files"),

@@ -77,7 +77,10 @@ impl<const D: usize> Observer<D> for FrontValidation {
     }
 
     fn save_state(&mut self, key: &str, s: &mut State) -> Result<(), CaseError> {
-        s.put_reals(format!("{key}.series"), &self.series.iter().flat_map(|&(t, x)| [t, x]).collect::<Vec<_>>());
+        s.put_reals(
+            format!("{key}.series"),
+            &self.series.iter().flat_map(|&(t, x)| [t, x]).collect::<Vec<_>>(),
+        );
         Ok(())
     }
 
