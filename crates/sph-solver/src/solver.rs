@@ -290,6 +290,16 @@ impl<const D: usize> Solver<D> {
         }
         self.particles.restore_state("solver.particles", s)?;
         let clock = s.reals_n("solver.clock", 2)?;
+        if !(clock.iter().all(|t| t.is_finite() && *t >= 0.0)) {
+            return Err(sph_core::CoreError::State {
+                key: "solver.clock".into(),
+                problem: format!(
+                    "holds time {} s and step {} s, expected finite times >= 0",
+                    clock[0], clock[1]
+                ),
+            }
+            .into());
+        }
         (self.time, self.last_dt) = (clock[0], clock[1]);
         let counts = s.counts("solver.counts")?;
         let [steps, capped] = counts else {

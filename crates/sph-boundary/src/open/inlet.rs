@@ -201,7 +201,16 @@ impl<const D: usize, K: Kernel<D>> OpenBoundary<D, K> for BufferInlet<D> {
     }
 
     fn restore_state(&mut self, prefix: &str, s: &State) -> sph_core::Result<()> {
-        let travelled = s.reals_n(&format!("{prefix}.travelled"), self.travelled.len())?;
+        let key = format!("{prefix}.travelled");
+        let travelled = s.reals_n(&key, self.travelled.len())?;
+        // After every exchange each column has moved less than one spacing since its last new
+        // particle; anything else would create particles without bound.
+        if let Some(t) = travelled.iter().find(|t| !(**t >= 0.0 && **t < self.slab.dp)) {
+            return Err(sph_core::CoreError::State {
+                key,
+                problem: format!("holds {t} m, expected a distance in [0, {}) m", self.slab.dp),
+            });
+        }
         self.travelled.copy_from_slice(travelled);
         Ok(())
     }

@@ -109,12 +109,25 @@ impl Checkpointer {
         every: CheckpointEvery,
         run_dir: &Path,
         resume: Option<&State>,
+        time: Real,
     ) -> Result<Self, CaseError> {
         let next = match (every, resume) {
             (_, Some(s)) => s.real("run.next_checkpoint").map_err(super::state_error)?,
             (CheckpointEvery::Simulated(t), None) => t,
             _ => Real::INFINITY,
         };
+        // A resumed run's next checkpoint lies within one interval after its time.
+        let fits = match every {
+            CheckpointEvery::Simulated(t) => next > time - t && next <= time + t * (1.0 + 1e-9),
+            _ => next == Real::INFINITY,
+        };
+        if !fits {
+            return Err(CaseError::invalid(
+                "run.next_checkpoint",
+                next,
+                format!("a time within one checkpoint interval after the run's time {time} s"),
+            ));
+        }
         Ok(Self { every, dir: checkpoint_dir(run_dir), next, last_wall: Instant::now() })
     }
 

@@ -254,11 +254,11 @@ fn run_dim<const D: usize>(
     match resume {
         None => schedule.start(&solver)?,
         Some(s) => {
-            schedule.restore(s)?;
+            schedule.restore(s, solver.time())?;
             run = RunClock::restore(s)?;
         }
     }
-    let mut checkpoints = Checkpointer::new(opts.checkpoint, dir, resume)?;
+    let mut checkpoints = Checkpointer::new(opts.checkpoint, dir, resume, solver.time())?;
     let end_time = opts.end_time.unwrap_or(case.end_time);
     let mut progress = Progress::new(opts.progress, end_time);
     let start = Instant::now();
@@ -373,7 +373,7 @@ impl<'a, const D: usize> Schedule<'a, D> {
     }
 
     /// Reads back when each observer is due (the observers read their own state when made).
-    fn restore(&mut self, s: &State) -> Result<(), CaseError> {
+    fn restore(&mut self, s: &State, time: Real) -> Result<(), CaseError> {
         let names: Vec<&str> = self.observers.iter().map(|o| o.name()).collect();
         let saved = s.text("schedule.names").map_err(state_error)?;
         if saved != names.join(",") {
@@ -384,7 +384,22 @@ impl<'a, const D: usize> Schedule<'a, D> {
             ));
         }
         let due = s.reals_n("schedule.due", 2 * self.due.len()).map_err(state_error)?;
-        for (d, v) in self.due.iter_mut().zip(due.chunks_exact(2)) {
+        for ((d, v), o) in self.due.iter_mut().zip(due.chunks_exact(2)).zip(&self.observers) {
+            // Saved after a step at `time`: each observer is next due within one interval
+            // after it (the loop that advances it then ends at once).
+            let (next, interval) = (v[0], o.interval());
+            let fits = if interval.is_finite() {
+                next > time - interval && next <= time + interval * (1.0 + 1e-9)
+            } else {
+                next == Real::INFINITY
+            };
+            if !fits || v[1].is_nan() || v[1] > time {
+                return Err(CaseError::invalid(
+                    "schedule.due",
+                    format!("{} due at {next} s, last at {} s", o.name(), v[1]),
+                    format!("a time within one interval ({interval} s) after the run's time {time} s"),
+                ));
+            }
             *d = (v[0], v[1]);
         }
         Ok(())
