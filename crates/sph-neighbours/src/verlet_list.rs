@@ -195,8 +195,12 @@ impl<const D: usize> VerletList<D> {
     /// kernel support factor, for the particle structure `generation`. `None` before the first
     /// build, and when the structure has changed since (the next update rebuilds anyway).
     pub fn last_build(&self, generation: u64) -> Option<(&[Vector<D>], &[Real], Real, Real)> {
-        (self.generation == Some(generation))
-            .then(|| (self.reference.as_slice(), self.reference_h.as_slice(), self.radius, self.kappa))
+        (self.generation == Some(generation)).then_some((
+            self.reference.as_slice(),
+            self.reference_h.as_slice(),
+            self.radius,
+            self.kappa,
+        ))
     }
 
     /// Rebuilds the list from what [`VerletList::last_build`] returned (read back from a

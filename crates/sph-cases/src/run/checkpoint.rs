@@ -9,6 +9,7 @@
 //! run (files are flushed, not changed), so a run with checkpoints and one without take the
 //! same steps, and a resumed run takes them too.
 
+use super::observer::state_error;
 use crate::CaseError;
 use sph_core::{Real, State};
 use std::path::{Path, PathBuf};
@@ -55,8 +56,8 @@ impl CheckpointEvery {
     }
 
     pub(super) fn restore(s: &State) -> Result<Self, CaseError> {
-        let v = s.real("run.checkpoint_value").map_err(super::state_error)?;
-        match s.count("run.checkpoint_kind").map_err(super::state_error)? {
+        let v = s.real("run.checkpoint_value").map_err(state_error)?;
+        match s.count("run.checkpoint_kind").map_err(state_error)? {
             0 if v.is_finite() && v > 0.0 => Ok(CheckpointEvery::Wall(Duration::from_secs_f64(v))),
             1 if v.is_finite() && v > 0.0 => Ok(CheckpointEvery::Simulated(v)),
             2 => Ok(CheckpointEvery::Never),
@@ -112,7 +113,7 @@ impl Checkpointer {
         time: Real,
     ) -> Result<Self, CaseError> {
         let next = match (every, resume) {
-            (_, Some(s)) => s.real("run.next_checkpoint").map_err(super::state_error)?,
+            (_, Some(s)) => s.real("run.next_checkpoint").map_err(state_error)?,
             (CheckpointEvery::Simulated(t), None) => t,
             _ => Real::INFINITY,
         };
