@@ -298,12 +298,12 @@ fn killed_and_resumed_equals_straight(test: &str, kills: usize, seed: u64) {
 }
 
 #[test]
-fn a_run_killed_five_times_at_random_ends_with_the_files_of_a_run_never_killed() {
-    killed_and_resumed_equals_straight("restart-kill", 5, 0x9e37_79b9_7f4a_7c15);
+fn a_run_killed_twenty_times_at_random_ends_with_the_files_of_a_run_never_killed() {
+    killed_and_resumed_equals_straight("restart-kill", 20, 0x9e37_79b9_7f4a_7c15);
 }
 
 #[test]
-#[ignore = "25 kills, about two minutes: cargo test --release -p sph-cases --test restart -- --ignored"]
-fn a_run_killed_twenty_five_times_at_random_ends_with_the_files_of_a_run_never_killed() {
-    killed_and_resumed_equals_straight("restart-kill-long", 25, 0x2545_f491_4f6c_dd1d);
+#[ignore = "200 kills, about 90 s: cargo test --release -p sph-cases --test restart -- --ignored"]
+fn a_run_killed_two_hundred_times_at_random_ends_with_the_files_of_a_run_never_killed() {
+    killed_and_resumed_equals_straight("restart-kill-long", 200, 0x2545_f491_4f6c_dd1d);
 }
