@@ -74,16 +74,75 @@ pub fn tank_walls<const D: usize>(
         hi[D - 1] = max[D - 1];
     }
     let tol = 1e-9 * dp;
-    fill_box(&lo, &hi, dp)
-        .into_iter()
-        .filter(|x| {
-            (0..D).any(|k| (!open[k][0] && x[k] < min[k] - tol) || (!open[k][1] && x[k] > max[k] + tol))
-        })
-        .map(|x| {
-            let surface = Vector::<D>::from_fn(|k, _| x[k].clamp(min[k], max[k]));
-            (x, (surface - x) * 2.0)
-        })
-        .collect()
+    // A point of the box lo..hi is a wall particle when it lies outside the tank across a
+    // closed end of some axis. Along axis k those outside are the indices below first[k] and
+    // from last[k] on; the lattice points of the tank inside are never made, so a tall open
+    // tank (or one open at both ends) costs its walls only, not its volume.
+    let n: [usize; D] = std::array::from_fn(|k| count(hi[k] - lo[k], dp).unwrap_or(0));
+    let coordinate = |k: usize, i: usize| lo[k] + (i as Real + 0.5) * dp;
+    let below = |k: usize, i: usize| !open[k][0] && coordinate(k, i) < min[k] - tol;
+    let above = |k: usize, i: usize| !open[k][1] && coordinate(k, i) > max[k] + tol;
+    let inside: [(usize, usize); D] = std::array::from_fn(|k| {
+        let first = first_not(0, n[k], |i| below(k, i));
+        (first, first_not(first, n[k], |i| !above(k, i)))
+    });
+    let mut out = Vec::new();
+    let mut idx = [0usize; D];
+    lay_walls(D - 1, false, &n, &inside, &mut idx, &mut |idx: &[usize; D]| {
+        let x = Vector::<D>::from_fn(|k, _| coordinate(k, idx[k]));
+        let surface = Vector::<D>::from_fn(|k, _| x[k].clamp(min[k], max[k]));
+        out.push((x, (surface - x) * 2.0));
+    });
+    out
+}
+
+/// The first index of `a..b` where `holds` fails, for a `holds` that is true on a prefix of
+/// the range (`b` if it never fails): by bisection, so an axis of 10^12 points costs some 40
+/// tests.
+fn first_not(mut a: usize, mut b: usize, holds: impl Fn(usize) -> bool) -> usize {
+    while a < b {
+        let m = a + (b - a) / 2;
+        if holds(m) {
+            a = m + 1;
+        } else {
+            b = m;
+        }
+    }
+    a
+}
+
+/// Visits, in x-fastest order, the lattice points of the box (`n` points per axis) that lie
+/// outside the tank along some axis (index outside `inside[k]`), for the axes up to `axis`
+/// with the slower ones at `idx`; `outside` says whether those already put the point outside.
+/// The points inside along every axis are skipped a range at a time, never visited.
+fn lay_walls<const D: usize>(
+    axis: usize,
+    outside: bool,
+    n: &[usize; D],
+    inside: &[(usize, usize); D],
+    idx: &mut [usize; D],
+    visit: &mut impl FnMut(&[usize; D]),
+) {
+    // Whether a faster axis has points outside the tank: if none has, a point inside along
+    // this axis (and the slower ones) is inside the tank whatever the faster indices.
+    let faster_walls = (0..axis).any(|k| inside[k].0 > 0 || inside[k].1 < n[k]);
+    let mut i = 0;
+    while i < n[axis] {
+        let here = i < inside[axis].0 || i >= inside[axis].1;
+        if !outside && !here && !faster_walls {
+            i = inside[axis].1.max(i + 1);
+            continue;
+        }
+        idx[axis] = i;
+        if axis == 0 {
+            if outside || here {
+                visit(idx);
+            }
+        } else {
+            lay_walls(axis - 1, outside || here, n, inside, idx, visit);
+        }
+        i += 1;
+    }
 }
 
 /// The number of particles [`tank_walls`] lays for the same arguments, without laying them:
@@ -112,6 +171,73 @@ pub fn tank_wall_count<const D: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The walls as they were laid before issue 20: the whole box filled, the tank's inside
+    /// filtered out (the reference of the order and positions).
+    fn walls_by_filter<const D: usize>(
+        min: &Vector<D>,
+        max: &Vector<D>,
+        dp: Real,
+        layers: usize,
+        closed_top: bool,
+        open: [[bool; 2]; D],
+    ) -> Vec<(Vector<D>, Vector<D>)> {
+        let t = layers as Real * dp;
+        let (mut lo, mut hi) = (*min, *max);
+        for k in 0..D {
+            lo[k] -= if open[k][0] { 0.0 } else { t };
+            hi[k] += if open[k][1] { 0.0 } else { t };
+        }
+        if !closed_top {
+            hi[D - 1] = max[D - 1];
+        }
+        let tol = 1e-9 * dp;
+        fill_box(&lo, &hi, dp)
+            .into_iter()
+            .filter(|x| {
+                (0..D).any(|k| (!open[k][0] && x[k] < min[k] - tol) || (!open[k][1] && x[k] > max[k] + tol))
+            })
+            .map(|x| {
+                let surface = Vector::<D>::from_fn(|k, _| x[k].clamp(min[k], max[k]));
+                (x, (surface - x) * 2.0)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn walls_are_those_of_the_filled_box_in_the_same_order() {
+        let opens = [[false, false], [true, true], [true, false], [false, true]];
+        for layers in [1, 3] {
+            for lid in [false, true] {
+                for (ox, oy) in opens.iter().flat_map(|&a| opens.iter().map(move |&b| (a, b))) {
+                    let (min, max) = (Vector::<2>::new(-0.1, 0.0), Vector::<2>::new(0.43, 0.3));
+                    let open = [ox, [false, oy[1]]];
+                    assert_eq!(
+                        tank_walls(&min, &max, 0.01, layers, lid, open),
+                        walls_by_filter(&min, &max, 0.01, layers, lid, open)
+                    );
+                    let (min, max) = (Vector::<3>::new(0.0, -0.05, 0.0), Vector::<3>::new(0.2, 0.1, 0.13));
+                    let open = [ox, oy, [false, false]];
+                    assert_eq!(
+                        tank_walls(&min, &max, 0.02, layers, lid, open),
+                        walls_by_filter(&min, &max, 0.02, layers, lid, open)
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_tall_open_tank_costs_its_walls_not_its_volume() {
+        // Issue 20's fuzzer: the hydrofoil case (open at both ends in x) with tank_max[1] = 1e9
+        // filled a box of 4e13 lattice points to keep the 1200 of the floor.
+        let (min, max) = (Vector::<2>::new(-0.1, 0.0), Vector::<2>::new(3.8, 1e9));
+        let open = [[true, true], [false, false]];
+        let dp = 0.00990909090909091;
+        let walls = tank_walls(&min, &max, dp, 3, false, open);
+        assert_eq!(Some(walls.len()), tank_wall_count(&min, &max, dp, 3, false, open));
+        assert!(walls.len() < 1300 && walls.iter().all(|(x, _)| x[1] < 0.0), "{}", walls.len());
+    }
 
     #[test]
     fn box_fill_counts_and_offsets() {
