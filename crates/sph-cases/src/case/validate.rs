@@ -11,6 +11,7 @@ use super::schema::{
 use super::schema::{PatternName, RefinementConfig, RegionConfig, StencilConfig};
 use crate::CaseError;
 use sph_core::Real;
+use sph_io::format_real;
 
 /// A section of the case file that checks its own fields. `field` is the section's path in the
 /// file (e.g. `geometry.bodies[1]`), which the errors start with.
@@ -28,6 +29,7 @@ impl Case {
         self.density_diffusion.validate(self, "density_diffusion")?;
         self.integrator.validate(self, "integrator")?;
         self.geometry.validate(self, "geometry")?;
+        self.validate_pressure_scales()?;
         if let Some(f) = self.force_coefficients {
             positive("force_coefficients.speed", f.speed)?;
         }
@@ -73,6 +75,39 @@ impl Case {
                 "density_band",
                 format!("({lo}, {hi})"),
                 "(low, high) with 0 < low < 1 < high, as fractions of rho0",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The pressure scales of the run, rho0 c0^2 (the stiffness of the equation of state) and
+    /// rho0 |g| H (the hydrostatic pressure over the tank's height), finite: each field may be
+    /// in its range and their product overflow, which would give infinite pressures and NaN
+    /// densities at the start (issue 20: rho0 = 1e308).
+    fn validate_pressure_scales(&self) -> Result<(), CaseError> {
+        let c0 = self.sound_speed();
+        if !(self.rho0 * c0 * c0).is_finite() {
+            return Err(CaseError::invalid(
+                "rho0",
+                format_real(self.rho0),
+                format!(
+                    "a density whose pressure scale rho0 c0^2 is a finite number of Pa (c0 = {c0} m/s, \
+                     from eos.sound_speed)"
+                ),
+            ));
+        }
+        let up = self.dimension - 1;
+        let height = self.geometry.tank_max[up] - self.geometry.tank_min[up];
+        let head = self.rho0 * self.gravity_magnitude() * height;
+        if !head.is_finite() {
+            return Err(CaseError::invalid(
+                "rho0",
+                format_real(self.rho0),
+                format!(
+                    "a density whose hydrostatic pressure rho0 |g| H over the tank's height \
+                     (H = {height} m, |g| = {} m/s^2) is a finite number of Pa",
+                    self.gravity_magnitude()
+                ),
             ));
         }
         Ok(())
@@ -714,7 +749,7 @@ pub(crate) fn positive(field: &str, v: Real) -> Result<(), CaseError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(CaseError::invalid(field, v, "a finite number > 0"))
+        Err(CaseError::invalid(field, format_real(v), "a finite number > 0"))
     }
 }
 
@@ -722,7 +757,7 @@ fn non_negative(field: &str, v: Real) -> Result<(), CaseError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(CaseError::invalid(field, v, "a finite number >= 0"))
+        Err(CaseError::invalid(field, format_real(v), "a finite number >= 0"))
     }
 }
 
@@ -730,7 +765,7 @@ fn unit(field: &str, v: Real, allowed: &'static str) -> Result<(), CaseError> {
     if (0.0..=1.0).contains(&v) {
         Ok(())
     } else {
-        Err(CaseError::invalid(field, v, allowed))
+        Err(CaseError::invalid(field, format_real(v), allowed))
     }
 }
 
@@ -745,7 +780,7 @@ pub(crate) fn vector(field: &str, v: &[Real], len: usize) -> Result<(), CaseErro
         return Err(CaseError::invalid(field.to_string(), format!("{v:?}"), allowed));
     }
     if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-        return Err(CaseError::invalid(field, x, "finite components"));
+        return Err(CaseError::invalid(field, format_real(*x), "finite components"));
     }
     Ok(())
 }
@@ -828,5 +863,28 @@ impl Validate for RefinementConfig {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::case::Case;
+
+    fn dam_break() -> String {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/dam_break_2d.ron");
+        std::fs::read_to_string(path).unwrap()
+    }
+
+    #[test]
+    fn pressure_scales_that_overflow_are_refused_naming_the_density() {
+        // Issue 20's fuzzer: rho0 = 1e308 passed the range checks and the build then found
+        // NaN densities (rho0 g H = inf).
+        let text = dam_break().replace("rho0: 1000.0,", "rho0: 1e308,");
+        let e = Case::from_ron(&text).unwrap_err().to_string();
+        assert!(e.contains("`rho0`") && e.contains("1e308") && e.contains("finite"), "{e}");
+        let text = dam_break().replace("rho0: 1000.0,", "rho0: 1e306,");
+        let e = Case::from_ron(&text).unwrap_err().to_string();
+        assert!(e.contains("`rho0`") && e.contains("rho0 c0^2"), "{e}");
+        Case::from_ron(&dam_break().replace("rho0: 1000.0,", "rho0: 13546.0,")).unwrap();
     }
 }
