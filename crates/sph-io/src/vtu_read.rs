@@ -251,6 +251,22 @@ impl VtuFile {
         Ok(self.array(name, &["UInt8"], 1)?.0.to_vec())
     }
 
+    /// A `Float64` array of one component per point.
+    fn scalars(&self, name: &str) -> Result<Vec<f64>, IoError> {
+        let v = self.f64s(name)?;
+        if v.len() != self.points {
+            return Err(IoError::format(
+                &self.path,
+                format!(
+                    "array `{name}` has {} values for {} points (one per point expected)",
+                    v.len(),
+                    self.points
+                ),
+            ));
+        }
+        Ok(v)
+    }
+
     /// A vector array of 3 components per point as D-vectors, refusing non-zero components
     /// beyond dimension D.
     fn vectors<const D: usize>(&self, name: &str) -> Result<Vec<Vector<D>>, IoError> {
@@ -284,9 +300,15 @@ impl VtuFile {
 pub fn read_vtu<const D: usize>(path: &Path) -> Result<(Real, ParticleSet<D>), IoError> {
     let f = VtuFile::read(path)?;
     let (x, v) = (f.vectors::<D>("Points")?, f.vectors::<D>("velocity")?);
-    let (rho, p) = (f.f64s("density")?, f.f64s("pressure")?);
-    let (m, h) = (f.f64s("mass")?, f.f64s("smoothing_length")?);
+    let (rho, p) = (f.scalars("density")?, f.scalars("pressure")?);
+    let (m, h) = (f.scalars("mass")?, f.scalars("smoothing_length")?);
     let kinds = f.u8s("kind")?;
+    if kinds.len() != f.points {
+        return Err(IoError::format(
+            path,
+            format!("array `kind` has {} entries for {} points", kinds.len(), f.points),
+        ));
+    }
     let mut set = ParticleSet::<D>::new();
     set.reserve(f.points);
     for i in 0..f.points {
@@ -313,26 +335,114 @@ pub fn read_vtu<const D: usize>(path: &Path) -> Result<(Real, ParticleSet<D>), I
 /// [`crate::PvdSeries`], with the paths resolved against the collection's folder.
 ///
 /// # Errors
-/// [`IoError::Io`] if the file cannot be read; [`IoError::Format`] for malformed XML or a
-/// `<DataSet>` without a parsable `timestep` or `file`.
+/// [`IoError::Io`] if the file cannot be read; [`IoError::Format`] for malformed XML, a
+/// `<DataSet>` without a parsable `timestep` or `file`, or a file without its closing
+/// `</Collection>` (cut off).
 pub fn read_pvd(path: &Path) -> Result<Vec<(Real, PathBuf)>, IoError> {
     let bytes = std::fs::read(path).map_err(at(path))?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let mut reader = Reader::from_reader(&bytes[..]);
     let mut out = Vec::new();
     let fail = |m: String| IoError::format(path, m);
+    // A collection is complete once its </Collection> is read: one cut before it would list
+    // fewer snapshots than it has.
+    let mut closed = false;
     loop {
-        match reader.read_event().map_err(|e| fail(format!("XML error: {e}")))? {
+        match reader
+            .read_event()
+            .map_err(|e| fail(format!("XML error at byte {}: {e}", reader.error_position())))?
+        {
             Event::Start(e) | Event::Empty(e) if e.name().as_ref() == "DataSet" => {
                 let t = attribute(&e, "timestep").map_err(fail)?.and_then(|t| t.parse::<Real>().ok());
                 let file = attribute(&e, "file").map_err(fail)?;
                 match (t, file) {
-                    (Some(t), Some(file)) => out.push((t, dir.join(file))),
+                    (Some(t), Some(file)) if !closed => out.push((t, dir.join(file))),
+                    (Some(_), Some(_)) => return Err(fail("a <DataSet> after </Collection>".into())),
                     _ => return Err(fail("a <DataSet> without timestep or file".into())),
                 }
             }
-            Event::Eof => return Ok(out),
+            Event::Empty(e) if e.name().as_ref() == "Collection" => closed = true,
+            Event::End(e) if e.name().as_ref() == "Collection" => closed = true,
+            Event::Eof if closed => return Ok(out),
+            Event::Eof => return Err(fail(format!(
+                "no </Collection>: the collection is cut off or not a .pvd (after {} entries, at byte {})",
+                out.len(),
+                bytes.len()
+            ))),
             _ => {}
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sph_core::NewParticle;
+
+    fn written(name: &str) -> (PathBuf, Vec<u8>) {
+        let dir = std::env::temp_dir().join(format!("sph-io-vtu-read-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut set = ParticleSet::<2>::new();
+        for i in 0..3 {
+            set.push(NewParticle {
+                position: Vector::<2>::new(i as Real, 0.5),
+                velocity: Vector::<2>::zeros(),
+                mass: 1.0,
+                density: 1000.0,
+                pressure: 0.0,
+                smoothing_length: 0.1,
+                kind: ParticleKind::Fluid,
+            });
+        }
+        let path = dir.join("a.vtu");
+        crate::write_vtu(&path, &set, 0.5).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        (path, bytes)
+    }
+
+    /// The file with the tag of array `name` given `NumberOfComponents="0"` and its byte count
+    /// set to 0.
+    fn with_no_components(bytes: &[u8], name: &str) -> Vec<u8> {
+        let text = String::from_utf8_lossy(bytes).to_string();
+        let tag = format!("Name=\"{name}\" format=\"appended\" offset=\"");
+        let at = text.find(&tag).unwrap() + tag.len();
+        let offset: usize = text[at..].split('"').next().unwrap().parse().unwrap();
+        let data = text.find("<AppendedData encoding=\"raw\">").unwrap();
+        let data = data + bytes[data..].iter().position(|&b| b == b'_').unwrap() + 1;
+        let mut out = bytes.to_vec();
+        out[data + offset..data + offset + 8].copy_from_slice(&0u64.to_le_bytes());
+        let from = format!("Name=\"{name}\" format=");
+        let to = format!("Name=\"{name}\" NumberOfComponents=\"0\" format=");
+        let at = text.find(&from).unwrap();
+        out.splice(at..at + from.len(), to.bytes());
+        out
+    }
+
+    #[test]
+    fn arrays_of_zero_components_are_refused_not_indexed() {
+        // An array declared with 0 components and 0 bytes has the "right" length for any
+        // number of points; read_vtu indexed it per point and panicked (issue 20).
+        let (path, bytes) = written("zero");
+        for name in ["density", "pressure", "mass", "smoothing_length", "kind"] {
+            std::fs::write(&path, with_no_components(&bytes, name)).unwrap();
+            let e = read_vtu::<2>(&path).unwrap_err().to_string();
+            assert!(e.contains("a.vtu") && e.contains(name) && e.contains("3 points"), "{e}");
+        }
+    }
+
+    #[test]
+    fn a_collection_cut_before_its_end_is_refused() {
+        // Issue 20's fuzzer: a .pvd cut after a complete <DataSet/> read as a shorter series.
+        let dir = std::env::temp_dir().join(format!("sph-io-pvd-cut-{}", std::process::id()));
+        let mut pvd = crate::PvdSeries::new(&dir, "run").unwrap();
+        pvd.add(0.0, "a.vtu").unwrap();
+        pvd.add(0.5, "b.vtu").unwrap();
+        let text = std::fs::read_to_string(pvd.path()).unwrap();
+        let cut = text.find("\n    <DataSet timestep=\"0.5\"").unwrap();
+        std::fs::write(pvd.path(), &text[..cut]).unwrap();
+        let e = read_pvd(pvd.path()).unwrap_err().to_string();
+        assert!(e.contains("run.pvd") && e.contains("</Collection>") && e.contains("1 entries"), "{e}");
+        std::fs::write(pvd.path(), text).unwrap();
+        assert_eq!(read_pvd(pvd.path()).unwrap().len(), 2);
     }
 }
