@@ -13,6 +13,9 @@ use crate::CaseError;
 use sph_core::Real;
 use sph_io::format_real;
 
+/// The most fluid blocks, and the most bodies, of a case.
+pub(crate) const MAX_LIST: usize = 1000;
+
 /// A section of the case file that checks its own fields. `field` is the section's path in the
 /// file (e.g. `geometry.bodies[1]`), which the errors start with.
 pub(crate) trait Validate {
@@ -80,20 +83,29 @@ impl Case {
         Ok(())
     }
 
-    /// The pressure scales of the run, rho0 c0^2 (the stiffness of the equation of state) and
-    /// rho0 |g| H (the hydrostatic pressure over the tank's height), finite: each field may be
-    /// in its range and their product overflow, which would give infinite pressures and NaN
-    /// densities at the start (issue 20: rho0 = 1e308).
+    /// The pressure scales of the run, B = rho0 c0^2 / gamma (the stiffness of the equation of
+    /// state; gamma = 1 for the linear one) and rho0 |g| H (the hydrostatic pressure over the
+    /// tank's height), finite and B > 0: each field may be in its range and their product
+    /// overflow or underflow, which gives infinite pressures and NaN densities at the start
+    /// (issue 20: rho0 = 1e308, or a sound speed of 1e-200 m/s whose square is 0).
     fn validate_pressure_scales(&self) -> Result<(), CaseError> {
         let c0 = self.sound_speed();
-        if !(self.rho0 * c0 * c0).is_finite() {
+        let gamma = match self.eos {
+            EosConfig::Tait { gamma, .. } => gamma,
+            EosConfig::Linear { .. } => 1.0,
+        };
+        let stiffness = self.rho0 * c0 * c0 / gamma;
+        if !(stiffness.is_finite() && stiffness > 0.0) {
             return Err(CaseError::invalid(
-                "rho0",
-                format_real(self.rho0),
+                "eos.sound_speed",
                 format!(
-                    "a density whose pressure scale rho0 c0^2 is a finite number of Pa (c0 = {c0} m/s, \
-                     from eos.sound_speed)"
+                    "c0 = {} m/s with rho0 = {} kg/m^3 and gamma = {}, B = {}",
+                    format_real(c0),
+                    format_real(self.rho0),
+                    format_real(gamma),
+                    format_real(stiffness)
                 ),
+                "a pressure scale B = rho0 c0^2 / gamma that is a finite number > 0 (Pa)",
             ));
         }
         let up = self.dimension - 1;
@@ -105,8 +117,22 @@ impl Case {
                 format_real(self.rho0),
                 format!(
                     "a density whose hydrostatic pressure rho0 |g| H over the tank's height \
-                     (H = {height} m, |g| = {} m/s^2) is a finite number of Pa",
-                    self.gravity_magnitude()
+                     (H = {} m, |g| = {} m/s^2) is a finite number of Pa",
+                    format_real(height),
+                    format_real(self.gravity_magnitude())
+                ),
+            ));
+        }
+        // The hydrostatic density rho0 (1 + p / B)^(1/gamma) must be a number: a B that does
+        // not underflow to 0 may still be so small against p that p / B overflows.
+        if !(head / stiffness).is_finite() {
+            return Err(CaseError::invalid(
+                "eos.sound_speed",
+                format!("c0 = {} m/s, B = {} Pa", format_real(c0), format_real(stiffness)),
+                format!(
+                    "a pressure scale B = rho0 c0^2 / gamma against which the hydrostatic pressure \
+                     rho0 |g| H = {} Pa is finite",
+                    format_real(head)
                 ),
             ));
         }
@@ -237,6 +263,18 @@ impl Validate for Geometry {
         }
         if self.fluid.is_empty() {
             return Err(CaseError::invalid(format!("{field}.fluid"), "[]", "at least one fluid block"));
+        }
+        // Every pair of blocks is checked for overlap and every wall particle is tested against
+        // every block (and every lattice point against every body): bounded lists keep those
+        // quadratic costs bounded (issue 20: 10^6 blocks would take hours to check).
+        for (name, len) in [("fluid", self.fluid.len()), ("bodies", self.bodies.len())] {
+            if len > MAX_LIST {
+                return Err(CaseError::invalid(
+                    format!("{field}.{name}"),
+                    format!("a list of {len}"),
+                    format!("at most {MAX_LIST} entries"),
+                ));
+            }
         }
         self.validate_periodic(case, field)?;
         for (b, body) in self.bodies.iter().enumerate() {
@@ -868,6 +906,7 @@ impl Validate for RefinementConfig {
 
 #[cfg(test)]
 mod tests {
+    use super::MAX_LIST;
     use crate::case::Case;
 
     fn dam_break() -> String {
@@ -876,15 +915,56 @@ mod tests {
     }
 
     #[test]
-    fn pressure_scales_that_overflow_are_refused_naming_the_density() {
+    fn pressure_scales_that_overflow_or_underflow_are_refused_naming_the_field() {
         // Issue 20's fuzzer: rho0 = 1e308 passed the range checks and the build then found
-        // NaN densities (rho0 g H = inf).
+        // NaN densities (rho0 c0^2 and rho0 g H = inf).
         let text = dam_break().replace("rho0: 1000.0,", "rho0: 1e308,");
         let e = Case::from_ron(&text).unwrap_err().to_string();
-        assert!(e.contains("`rho0`") && e.contains("1e308") && e.contains("finite"), "{e}");
+        assert!(e.contains("`eos.sound_speed`") && e.contains("rho0 = 1e308") && e.contains("finite"), "{e}");
+        // Gravity so strong that rho0 |g| H overflows while rho0 c0^2 does not.
+        let text = dam_break()
+            .replace("gravity: [0.0, -9.81]", "gravity: [0.0, -1e306]")
+            .replace("TimesGravitySpeed(10.0, 0.2286)", "Fixed(20.0)");
+        let e = Case::from_ron(&text).unwrap_err().to_string();
+        assert!(e.contains("`rho0`") && e.contains("rho0 |g| H"), "{e}");
         let text = dam_break().replace("rho0: 1000.0,", "rho0: 1e306,");
         let e = Case::from_ron(&text).unwrap_err().to_string();
-        assert!(e.contains("`rho0`") && e.contains("rho0 c0^2"), "{e}");
+        assert!(
+            e.contains("`eos.sound_speed`") && e.contains("rho0 = 1e306") && e.contains("rho0 c0^2"),
+            "{e}"
+        );
+        // A sound speed whose square underflows to 0: B = 0 and 0/0 densities (the fuzzer's
+        // TimesGravitySpeed(10.0, 1e-320)).
+        let text = dam_break().replace("TimesGravitySpeed(10.0, 0.2286)", "TimesGravitySpeed(10.0, 1e-320)");
+        let e = Case::from_ron(&text).unwrap_err().to_string();
+        assert!(e.contains("`eos.sound_speed`") && e.contains("B = ") && e.contains("hydrostatic"), "{e}");
+        let text = dam_break().replace("TimesGravitySpeed(10.0, 0.2286)", "Fixed(1e-200)");
+        let e = Case::from_ron(&text).unwrap_err().to_string();
+        assert!(e.contains("`eos.sound_speed`") && e.contains("B = 0") && e.contains("> 0"), "{e}");
         Case::from_ron(&dam_break().replace("rho0: 1000.0,", "rho0: 13546.0,")).unwrap();
+    }
+
+    #[test]
+    fn lists_of_blocks_beyond_the_bound_are_refused_naming_the_list() {
+        // 10^5 fluid blocks side by side, none overlapping: the pairwise overlap check alone
+        // would take 5e9 comparisons.
+        let blocks: Vec<String> = (0..100_000)
+            .map(|k| {
+                let x = 0.4572 * k as f64 / 100_000.0;
+                format!("FluidBlock(min: [{x}, 0.0], max: [{}, 0.1143])", x + 0.4572 / 100_000.0)
+            })
+            .collect();
+        let text = dam_break().replace(
+            "fluid: [FluidBlock(min: [0.0, 0.0], max: [0.05715, 0.1143])]",
+            &format!("fluid: [{}]", blocks.join(", ")),
+        );
+        assert_ne!(text, dam_break());
+        let e = Case::from_ron(&text).unwrap_err().to_string();
+        assert!(
+            e.contains("`geometry.fluid`")
+                && e.contains("100000")
+                && e.contains(&format!("at most {MAX_LIST}")),
+            "{e}"
+        );
     }
 }
