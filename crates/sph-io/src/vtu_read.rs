@@ -364,11 +364,12 @@ pub fn read_pvd(path: &Path) -> Result<Vec<(Real, PathBuf)>, IoError> {
             Event::Empty(e) if e.name().as_ref() == "Collection" => closed = true,
             Event::End(e) if e.name().as_ref() == "Collection" => closed = true,
             Event::Eof if closed => return Ok(out),
-            Event::Eof => return Err(fail(format!(
-                "no </Collection>: the collection is cut off or not a .pvd (after {} entries, at byte {})",
-                out.len(),
-                bytes.len()
-            ))),
+            Event::Eof => {
+                let (n, at) = (out.len(), bytes.len());
+                let why =
+                    format!("no </Collection>: cut off or not a .pvd (after {n} entries, at byte {at})");
+                return Err(fail(why));
+            }
             _ => {}
         }
     }
