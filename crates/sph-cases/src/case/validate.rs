@@ -11,6 +11,10 @@ use super::schema::{
 use super::schema::{PatternName, RefinementConfig, RegionConfig, StencilConfig};
 use crate::CaseError;
 use sph_core::Real;
+use sph_io::format_real;
+
+/// The most fluid blocks, and the most bodies, of a case.
+pub(crate) const MAX_LIST: usize = 1000;
 
 /// A section of the case file that checks its own fields. `field` is the section's path in the
 /// file (e.g. `geometry.bodies[1]`), which the errors start with.
@@ -28,6 +32,7 @@ impl Case {
         self.density_diffusion.validate(self, "density_diffusion")?;
         self.integrator.validate(self, "integrator")?;
         self.geometry.validate(self, "geometry")?;
+        self.validate_pressure_scales()?;
         if let Some(f) = self.force_coefficients {
             positive("force_coefficients.speed", f.speed)?;
         }
@@ -73,6 +78,62 @@ impl Case {
                 "density_band",
                 format!("({lo}, {hi})"),
                 "(low, high) with 0 < low < 1 < high, as fractions of rho0",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The pressure scales of the run, B = rho0 c0^2 / gamma (the stiffness of the equation of
+    /// state; gamma = 1 for the linear one) and rho0 |g| H (the hydrostatic pressure over the
+    /// tank's height), finite and B > 0: each field may be in its range and their product
+    /// overflow or underflow, which gives infinite pressures and NaN densities at the start
+    /// (issue 20: rho0 = 1e308, or a sound speed of 1e-200 m/s whose square is 0).
+    fn validate_pressure_scales(&self) -> Result<(), CaseError> {
+        let c0 = self.sound_speed();
+        let gamma = match self.eos {
+            EosConfig::Tait { gamma, .. } => gamma,
+            EosConfig::Linear { .. } => 1.0,
+        };
+        let stiffness = self.rho0 * c0 * c0 / gamma;
+        if !(stiffness.is_finite() && stiffness > 0.0) {
+            return Err(CaseError::invalid(
+                "eos.sound_speed",
+                format!(
+                    "c0 = {} m/s with rho0 = {} kg/m^3 and gamma = {}, B = {}",
+                    format_real(c0),
+                    format_real(self.rho0),
+                    format_real(gamma),
+                    format_real(stiffness)
+                ),
+                "a pressure scale B = rho0 c0^2 / gamma that is a finite number > 0 (Pa)",
+            ));
+        }
+        let up = self.dimension - 1;
+        let height = self.geometry.tank_max[up] - self.geometry.tank_min[up];
+        let head = self.rho0 * self.gravity_magnitude() * height;
+        if !head.is_finite() {
+            return Err(CaseError::invalid(
+                "rho0",
+                format_real(self.rho0),
+                format!(
+                    "a density whose hydrostatic pressure rho0 |g| H over the tank's height \
+                     (H = {} m, |g| = {} m/s^2) is a finite number of Pa",
+                    format_real(height),
+                    format_real(self.gravity_magnitude())
+                ),
+            ));
+        }
+        // The hydrostatic density rho0 (1 + p / B)^(1/gamma) must be a number: a B that does
+        // not underflow to 0 may still be so small against p that p / B overflows.
+        if !(head / stiffness).is_finite() {
+            return Err(CaseError::invalid(
+                "eos.sound_speed",
+                format!("c0 = {} m/s, B = {} Pa", format_real(c0), format_real(stiffness)),
+                format!(
+                    "a pressure scale B = rho0 c0^2 / gamma against which the hydrostatic pressure \
+                     rho0 |g| H = {} Pa is finite",
+                    format_real(head)
+                ),
             ));
         }
         Ok(())
@@ -202,6 +263,18 @@ impl Validate for Geometry {
         }
         if self.fluid.is_empty() {
             return Err(CaseError::invalid(format!("{field}.fluid"), "[]", "at least one fluid block"));
+        }
+        // Every pair of blocks is checked for overlap and every wall particle is tested against
+        // every block (and every lattice point against every body): bounded lists keep those
+        // quadratic costs bounded (issue 20: 10^6 blocks would take hours to check).
+        for (name, len) in [("fluid", self.fluid.len()), ("bodies", self.bodies.len())] {
+            if len > MAX_LIST {
+                return Err(CaseError::invalid(
+                    format!("{field}.{name}"),
+                    format!("a list of {len}"),
+                    format!("at most {MAX_LIST} entries"),
+                ));
+            }
         }
         self.validate_periodic(case, field)?;
         for (b, body) in self.bodies.iter().enumerate() {
@@ -714,7 +787,7 @@ pub(crate) fn positive(field: &str, v: Real) -> Result<(), CaseError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(CaseError::invalid(field, v, "a finite number > 0"))
+        Err(CaseError::invalid(field, format_real(v), "a finite number > 0"))
     }
 }
 
@@ -722,7 +795,7 @@ fn non_negative(field: &str, v: Real) -> Result<(), CaseError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(CaseError::invalid(field, v, "a finite number >= 0"))
+        Err(CaseError::invalid(field, format_real(v), "a finite number >= 0"))
     }
 }
 
@@ -730,7 +803,7 @@ fn unit(field: &str, v: Real, allowed: &'static str) -> Result<(), CaseError> {
     if (0.0..=1.0).contains(&v) {
         Ok(())
     } else {
-        Err(CaseError::invalid(field, v, allowed))
+        Err(CaseError::invalid(field, format_real(v), allowed))
     }
 }
 
@@ -745,7 +818,7 @@ pub(crate) fn vector(field: &str, v: &[Real], len: usize) -> Result<(), CaseErro
         return Err(CaseError::invalid(field.to_string(), format!("{v:?}"), allowed));
     }
     if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-        return Err(CaseError::invalid(field, x, "finite components"));
+        return Err(CaseError::invalid(field, format_real(*x), "finite components"));
     }
     Ok(())
 }
@@ -828,5 +901,70 @@ impl Validate for RefinementConfig {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::MAX_LIST;
+    use crate::case::Case;
+
+    fn dam_break() -> String {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/dam_break_2d.ron");
+        std::fs::read_to_string(path).unwrap()
+    }
+
+    #[test]
+    fn pressure_scales_that_overflow_or_underflow_are_refused_naming_the_field() {
+        // Issue 20's fuzzer: rho0 = 1e308 passed the range checks and the build then found
+        // NaN densities (rho0 c0^2 and rho0 g H = inf).
+        let text = dam_break().replace("rho0: 1000.0,", "rho0: 1e308,");
+        let e = Case::from_ron(&text).unwrap_err().to_string();
+        assert!(e.contains("`eos.sound_speed`") && e.contains("rho0 = 1e308") && e.contains("finite"), "{e}");
+        // Gravity so strong that rho0 |g| H overflows while rho0 c0^2 does not.
+        let text = dam_break()
+            .replace("gravity: [0.0, -9.81]", "gravity: [0.0, -1e306]")
+            .replace("TimesGravitySpeed(10.0, 0.2286)", "Fixed(20.0)");
+        let e = Case::from_ron(&text).unwrap_err().to_string();
+        assert!(e.contains("`rho0`") && e.contains("rho0 |g| H"), "{e}");
+        let text = dam_break().replace("rho0: 1000.0,", "rho0: 1e306,");
+        let e = Case::from_ron(&text).unwrap_err().to_string();
+        assert!(
+            e.contains("`eos.sound_speed`") && e.contains("rho0 = 1e306") && e.contains("rho0 c0^2"),
+            "{e}"
+        );
+        // A sound speed whose square underflows to 0: B = 0 and 0/0 densities (the fuzzer's
+        // TimesGravitySpeed(10.0, 1e-320)).
+        let text = dam_break().replace("TimesGravitySpeed(10.0, 0.2286)", "TimesGravitySpeed(10.0, 1e-320)");
+        let e = Case::from_ron(&text).unwrap_err().to_string();
+        assert!(e.contains("`eos.sound_speed`") && e.contains("B = ") && e.contains("hydrostatic"), "{e}");
+        let text = dam_break().replace("TimesGravitySpeed(10.0, 0.2286)", "Fixed(1e-200)");
+        let e = Case::from_ron(&text).unwrap_err().to_string();
+        assert!(e.contains("`eos.sound_speed`") && e.contains("B = 0") && e.contains("> 0"), "{e}");
+        Case::from_ron(&dam_break().replace("rho0: 1000.0,", "rho0: 13546.0,")).unwrap();
+    }
+
+    #[test]
+    fn lists_of_blocks_beyond_the_bound_are_refused_naming_the_list() {
+        // 10^5 fluid blocks side by side, none overlapping: the pairwise overlap check alone
+        // would take 5e9 comparisons.
+        let blocks: Vec<String> = (0..100_000)
+            .map(|k| {
+                let x = 0.4572 * k as f64 / 100_000.0;
+                format!("FluidBlock(min: [{x}, 0.0], max: [{}, 0.1143])", x + 0.4572 / 100_000.0)
+            })
+            .collect();
+        let text = dam_break().replace(
+            "fluid: [FluidBlock(min: [0.0, 0.0], max: [0.05715, 0.1143])]",
+            &format!("fluid: [{}]", blocks.join(", ")),
+        );
+        assert_ne!(text, dam_break());
+        let e = Case::from_ron(&text).unwrap_err().to_string();
+        assert!(
+            e.contains("`geometry.fluid`")
+                && e.contains("100000")
+                && e.contains(&format!("at most {MAX_LIST}")),
+            "{e}"
+        );
     }
 }
