@@ -5,11 +5,12 @@
 //! that names the file.
 //!
 //! The cases are coarse versions of the dam break (dynamic walls, density diffusion), the
-//! Re = 20 cylinder in the towing tank (inlet and outlet buffers, Adami walls, loads) and the
+//! Re = 20 cylinder in the towing tank (inlet and outlet buffers, Adami walls, loads), the
 //! hydrofoil (inlet and outlet, the wave-train observer with its averages and paths in
-//! progress), all with Verlet and a corrective step every 40 steps: the forward steps are
-//! steps 1, 41, 81, ... So a stop after step 40 checkpoints just before a corrective step,
-//! after step 41 at one, and after step 97 between two.
+//! progress) and the dam break with a refined band and shifting, all with Verlet and a
+//! corrective step every 40 steps: the forward steps are steps 1, 41, 81, ... So a stop after
+//! step 40 checkpoints just before a corrective step, after step 41 at one, and after step 97
+//! between two. And a 3D tank with symplectic steps and mDBC walls.
 
 mod common;
 
@@ -140,6 +141,35 @@ fn the_coarse_hydrofoil_with_its_wave_train_in_progress_resumes_bit_for_bit() {
     // progress at the checkpoint.
     let case = hydrofoil();
     stopped_and_resumed_equals_straight("restart-foil", &case, &[400, 441, 517], (2, 2));
+}
+
+#[test]
+fn a_3d_tank_with_symplectic_steps_and_mdbc_walls_resumes_bit_for_bit() {
+    let case = case_with(
+        "still_water_3d.ron",
+        &[("dp", "0.02"), ("end_time", "0.05"), ("boundary", "Mdbc"), ("output_interval", "0.01")],
+    );
+    assert_eq!(case.dimension, 3);
+    stopped_and_resumed_equals_straight("restart-3d", &case, &[20, 41], (2, 1));
+}
+
+#[test]
+fn a_refined_dam_break_with_shifting_resumes_bit_for_bit() {
+    // A band of level 1 across the column (splits at the start, merges as the fluid leaves
+    // it, variable h in the neighbour list) and delta-plus shifting.
+    let case = case_with(
+        "dam_break_2d.ron",
+        &[
+            ("dp", "0.005"),
+            ("end_time", "0.06"),
+            ("shifting", "Some(DeltaPlus(speed: 1.5))"),
+            (
+                "refinement",
+                "Some((pattern: Square, regions: [Box(min: [0.0, 0.02], max: [0.2, 0.06], level: 1)]))",
+            ),
+        ],
+    );
+    stopped_and_resumed_equals_straight("restart-refined", &case, &[41, 97], (2, 2));
 }
 
 /// A folder stopped once, with its checkpoints, for the error tests.

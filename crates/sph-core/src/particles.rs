@@ -568,6 +568,9 @@ impl<const D: usize> ParticleSet<D> {
         let ids = s.counts(&key("id"))?;
         let n = ids.len();
         let next_id = s.count(&key("next_id"))?;
+        if next_id == u64::MAX {
+            return Err(bad("next_id", "holds the last id there is; no particle could be added".into()));
+        }
         // Ids are unique and below the counter; they need not be sorted (reordering).
         if let Some(&big) = ids.iter().find(|&&i| i >= next_id) {
             return Err(bad("id", format!("holds id {big}, not below the id counter {next_id}")));

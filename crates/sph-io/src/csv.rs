@@ -127,6 +127,9 @@ impl CsvWriter {
     /// Any I/O error from writing.
     pub fn flushed_len(&mut self) -> Result<u64, IoError> {
         self.flush()?;
+        // On the disk, not only in the page cache: a checkpoint that survives a power loss
+        // must not record more than the file kept.
+        self.out.get_ref().sync_data().map_err(at(&self.path))?;
         Ok(self.bytes)
     }
 

@@ -98,7 +98,9 @@ pub(crate) fn write_atomically(
     let result = (|| {
         let mut w = BufWriter::with_capacity(1 << 16, File::create(&tmp)?);
         body(&mut w)?;
-        w.into_inner().map_err(io::IntoInnerError::into_error)?;
+        let f = w.into_inner().map_err(io::IntoInnerError::into_error)?;
+        // On the disk before the rename, so a power loss leaves the old file or the whole new one.
+        f.sync_all()?;
         fs::rename(&tmp, path)
     })();
     if result.is_err() {

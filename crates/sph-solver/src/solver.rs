@@ -305,6 +305,13 @@ impl<const D: usize> Solver<D> {
         let [steps, capped] = counts else {
             return Err(bad_length("solver.counts", counts.len(), 2));
         };
+        if *steps == u64::MAX || *capped == u64::MAX {
+            return Err(sph_core::CoreError::State {
+                key: "solver.counts".into(),
+                problem: format!("holds {steps} steps and {capped} capped shifts; the count could not go on"),
+            }
+            .into());
+        }
         (self.steps, self.capped_shifts) = (*steps, *capped);
         let c = s.counts("solver.exchanged.counts")?;
         let m = s.reals_n("solver.exchanged.mass", 2)?;

@@ -9,7 +9,7 @@
 //! run (files are flushed, not changed), so a run with checkpoints and one without take the
 //! same steps, and a resumed run takes them too.
 
-use super::observer::state_error;
+use super::observer::{advance, state_error};
 use crate::CaseError;
 use sph_core::{Real, State};
 use std::path::{Path, PathBuf};
@@ -58,7 +58,9 @@ impl CheckpointEvery {
     pub(super) fn restore(s: &State) -> Result<Self, CaseError> {
         let v = s.real("run.checkpoint_value").map_err(state_error)?;
         match s.count("run.checkpoint_kind").map_err(state_error)? {
-            0 if v.is_finite() && v > 0.0 => Ok(CheckpointEvery::Wall(Duration::from_secs_f64(v))),
+            0 if v.is_finite() && v > 0.0 && Duration::try_from_secs_f64(v).is_ok() => {
+                Ok(CheckpointEvery::Wall(Duration::from_secs_f64(v)))
+            }
             1 if v.is_finite() && v > 0.0 => Ok(CheckpointEvery::Simulated(v)),
             2 => Ok(CheckpointEvery::Never),
             k => Err(CaseError::invalid(
@@ -119,7 +121,9 @@ impl Checkpointer {
         };
         // A resumed run's next checkpoint lies within one interval after its time.
         let fits = match every {
-            CheckpointEvery::Simulated(t) => next > time - t && next <= time + t * (1.0 + 1e-9),
+            CheckpointEvery::Simulated(t) => {
+                next > time - t && next <= time + t * (1.0 + 1e-9) + 1e-12 * time.abs()
+            }
             _ => next == Real::INFINITY,
         };
         if !fits {
@@ -145,9 +149,7 @@ impl Checkpointer {
     /// one), writes `s` as the checkpoint of `step` and keeps only the newest two.
     pub(super) fn write(&mut self, s: &mut State, time: Real, step: u64) -> Result<PathBuf, CaseError> {
         if let CheckpointEvery::Simulated(t) = self.every {
-            while self.next <= time {
-                self.next += t;
-            }
+            advance(&mut self.next, time, t);
         }
         self.every.save(s);
         s.put_real("run.next_checkpoint", self.next);

@@ -389,7 +389,7 @@ impl<'a, const D: usize> Schedule<'a, D> {
             // after it (the loop that advances it then ends at once).
             let (next, interval) = (v[0], o.interval());
             let fits = if interval.is_finite() {
-                next > time - interval && next <= time + interval * (1.0 + 1e-9)
+                next > time - interval && next <= time + interval * (1.0 + 1e-9) + 1e-12 * time.abs()
             } else {
                 next == Real::INFINITY
             };
@@ -424,9 +424,7 @@ impl<'a, const D: usize> Schedule<'a, D> {
                 o.observe(s)?;
                 *last = s.time();
                 let interval = o.interval();
-                while *next <= s.time() {
-                    *next += interval;
-                }
+                observer::advance(next, s.time(), interval);
             }
         }
         Ok(())

@@ -112,3 +112,28 @@ pub trait Observer<const D: usize> {
 pub fn state_key(name: &str) -> String {
     format!("observer.{name}")
 }
+
+/// Moves `next` (a time at which something is due, s) on by whole `interval`s until it is
+/// after `time`. Repeated addition, as the runs have always done it; an interval so small
+/// against `time` that a thousand additions do not get there (or do not change `next` at all)
+/// jumps to the first multiple after `time`, or to infinity when even that is not after it,
+/// so the loop always ends.
+pub fn advance(next: &mut Real, time: Real, interval: Real) {
+    for _ in 0..1000 {
+        if *next > time {
+            return;
+        }
+        *next += interval;
+    }
+    if *next > time {
+        return;
+    }
+    let jump = ((time / interval).floor() + 1.0) * interval;
+    *next = if jump > time {
+        jump
+    } else if time + interval > time {
+        time + interval
+    } else {
+        Real::INFINITY
+    };
+}

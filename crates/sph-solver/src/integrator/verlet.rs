@@ -95,7 +95,14 @@ impl<const D: usize> Integrator<D> for Verlet {
     }
 
     fn restore_state(&mut self, prefix: &str, s: &State) -> sph_core::Result<()> {
-        self.steps = s.count(&format!("{prefix}.steps"))?;
+        let key = format!("{prefix}.steps");
+        self.steps = s.count(&key)?;
+        if self.steps == u64::MAX {
+            return Err(sph_core::CoreError::State {
+                key,
+                problem: "holds the largest count; no step could follow".into(),
+            });
+        }
         Ok(())
     }
 }
