@@ -59,20 +59,7 @@ pub fn tank_walls<const D: usize>(
     closed_top: bool,
     open: [[bool; 2]; D],
 ) -> Vec<(Vector<D>, Vector<D>)> {
-    let t = layers as Real * dp;
-    let mut lo = *min;
-    let mut hi = *max;
-    for k in 0..D {
-        if !open[k][0] {
-            lo[k] -= t;
-        }
-        if !open[k][1] {
-            hi[k] += t;
-        }
-    }
-    if !closed_top {
-        hi[D - 1] = max[D - 1];
-    }
+    let (lo, hi) = wall_box(min, max, dp, layers, closed_top, open);
     let tol = 1e-9 * dp;
     // A point of the box lo..hi is a wall particle when it lies outside the tank across a
     // closed end of some axis. Along axis k those outside are the indices below first[k] and
@@ -145,6 +132,32 @@ fn lay_walls<const D: usize>(
     }
 }
 
+/// The box that the tank and its walls fill: `layers` layers of `dp` beyond each closed end,
+/// flush with the tank at an open end and, without a lid, at the top.
+fn wall_box<const D: usize>(
+    min: &Vector<D>,
+    max: &Vector<D>,
+    dp: Real,
+    layers: usize,
+    closed_top: bool,
+    open: [[bool; 2]; D],
+) -> (Vector<D>, Vector<D>) {
+    let t = layers as Real * dp;
+    let (mut lo, mut hi) = (*min, *max);
+    for k in 0..D {
+        if !open[k][0] {
+            lo[k] -= t;
+        }
+        if !open[k][1] {
+            hi[k] += t;
+        }
+    }
+    if !closed_top {
+        hi[D - 1] = max[D - 1];
+    }
+    (lo, hi)
+}
+
 /// The number of particles [`tank_walls`] lays for the same arguments, without laying them:
 /// the box of the walls less the tank inside it (the same lattice); `None` when a count
 /// overflows.
@@ -156,15 +169,7 @@ pub fn tank_wall_count<const D: usize>(
     closed_top: bool,
     open: [[bool; 2]; D],
 ) -> Option<usize> {
-    let t = layers as Real * dp;
-    let (mut lo, mut hi) = (*min, *max);
-    for k in 0..D {
-        lo[k] -= if open[k][0] { 0.0 } else { t };
-        hi[k] += if open[k][1] { 0.0 } else { t };
-    }
-    if !closed_top {
-        hi[D - 1] = max[D - 1];
-    }
+    let (lo, hi) = wall_box(min, max, dp, layers, closed_top, open);
     box_points(&lo, &hi, dp)?.checked_sub(box_points(min, max, dp)?)
 }
 
@@ -182,15 +187,7 @@ mod tests {
         closed_top: bool,
         open: [[bool; 2]; D],
     ) -> Vec<(Vector<D>, Vector<D>)> {
-        let t = layers as Real * dp;
-        let (mut lo, mut hi) = (*min, *max);
-        for k in 0..D {
-            lo[k] -= if open[k][0] { 0.0 } else { t };
-            hi[k] += if open[k][1] { 0.0 } else { t };
-        }
-        if !closed_top {
-            hi[D - 1] = max[D - 1];
-        }
+        let (lo, hi) = wall_box(min, max, dp, layers, closed_top, open);
         let tol = 1e-9 * dp;
         fill_box(&lo, &hi, dp)
             .into_iter()
