@@ -153,13 +153,18 @@ impl State {
         }
     }
 
+    /// Exactly `n` counts under `key`.
+    pub fn counts_n(&self, key: &str, n: usize) -> Result<&[u64]> {
+        let v = self.counts(key)?;
+        if v.len() != n {
+            return Err(missing(key, format!("holds {} counts, expected {n}", v.len())));
+        }
+        Ok(v)
+    }
+
     /// One count under `key`.
     pub fn count(&self, key: &str) -> Result<u64> {
-        let v = self.counts(key)?;
-        if v.len() != 1 {
-            return Err(missing(key, format!("holds {} counts, expected 1", v.len())));
-        }
-        Ok(v[0])
+        Ok(self.counts_n(key, 1)?[0])
     }
 
     /// One count under `key` that must fit a `usize`.

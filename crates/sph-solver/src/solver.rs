@@ -265,9 +265,7 @@ impl<const D: usize> Solver<D> {
         self.particles.save_state("solver.particles", s);
         s.put_reals("solver.clock", &[self.time, self.last_dt]);
         s.put_counts("solver.counts", &[self.steps, self.capped_shifts]);
-        let e = &self.exchanged;
-        s.put_counts("solver.exchanged.counts", &[e.created, e.removed]);
-        s.put_reals("solver.exchanged.mass", &[e.mass_in, e.mass_out]);
+        self.exchanged.save_state("solver.exchanged", s);
         let l = &self.refined;
         s.put_counts("solver.refined.counts", &[l.splits, l.merges, l.blocked, l.created, l.removed]);
         s.put_reals("solver.refined.mass", &[l.mass_created, l.mass_removed]);
@@ -301,33 +299,25 @@ impl<const D: usize> Solver<D> {
             .into());
         }
         (self.time, self.last_dt) = (clock[0], clock[1]);
-        let counts = s.counts("solver.counts")?;
-        let [steps, capped] = counts else {
-            return Err(bad_length("solver.counts", counts.len(), 2));
-        };
-        if *steps == u64::MAX || *capped == u64::MAX {
+        let c = s.counts_n("solver.counts", 2)?;
+        let (steps, capped) = (c[0], c[1]);
+        if steps == u64::MAX || capped == u64::MAX {
             return Err(sph_core::CoreError::State {
                 key: "solver.counts".into(),
                 problem: format!("holds {steps} steps and {capped} capped shifts; the count could not go on"),
             }
             .into());
         }
-        (self.steps, self.capped_shifts) = (*steps, *capped);
-        let c = s.counts("solver.exchanged.counts")?;
-        let m = s.reals_n("solver.exchanged.mass", 2)?;
-        let [created, removed] = c else { return Err(bad_length("solver.exchanged.counts", c.len(), 2)) };
-        self.exchanged = Exchange { created: *created, removed: *removed, mass_in: m[0], mass_out: m[1] };
-        let c = s.counts("solver.refined.counts")?;
+        (self.steps, self.capped_shifts) = (steps, capped);
+        self.exchanged = Exchange::restore_state("solver.exchanged", s)?;
+        let c = s.counts_n("solver.refined.counts", 5)?;
         let m = s.reals_n("solver.refined.mass", 2)?;
-        let [splits, merges, blocked, created, removed] = c else {
-            return Err(bad_length("solver.refined.counts", c.len(), 5));
-        };
         self.refined = Ledger {
-            splits: *splits,
-            merges: *merges,
-            blocked: *blocked,
-            created: *created,
-            removed: *removed,
+            splits: c[0],
+            merges: c[1],
+            blocked: c[2],
+            created: c[3],
+            removed: c[4],
             mass_created: m[0],
             mass_removed: m[1],
         };
@@ -382,9 +372,4 @@ impl<const D: usize> Solver<D> {
     pub fn describe(&self) -> String {
         format!("{}, integrator {}", self.model.names(), self.integrator.name())
     }
-}
-
-fn bad_length(key: &str, got: usize, want: usize) -> SolverError {
-    sph_core::CoreError::State { key: key.into(), problem: format!("holds {got} counts, expected {want}") }
-        .into()
 }

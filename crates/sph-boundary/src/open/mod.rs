@@ -50,6 +50,21 @@ pub struct Exchange {
     pub mass_out: Real,
 }
 
+impl Exchange {
+    /// Writes the books under `prefix` (a checkpoint).
+    pub fn save_state(&self, prefix: &str, s: &mut State) {
+        s.put_counts(format!("{prefix}.counts"), &[self.created, self.removed]);
+        s.put_reals(format!("{prefix}.mass"), &[self.mass_in, self.mass_out]);
+    }
+
+    /// Reads back what [`Exchange::save_state`] wrote.
+    pub fn restore_state(prefix: &str, s: &State) -> sph_core::Result<Self> {
+        let c = s.counts_n(&format!("{prefix}.counts"), 2)?;
+        let m = s.reals_n(&format!("{prefix}.mass"), 2)?;
+        Ok(Self { created: c[0], removed: c[1], mass_in: m[0], mass_out: m[1] })
+    }
+}
+
 impl std::ops::AddAssign for Exchange {
     fn add_assign(&mut self, o: Self) {
         self.created += o.created;

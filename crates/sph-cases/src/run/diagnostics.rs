@@ -65,17 +65,10 @@ impl<'a> Diagnostics<'a> {
         let csv = start.csv(&dir.join("diagnostics.csv"), &header, &format!("{key}.csv"))?;
         let last_books = match start {
             Start::Fresh => (0.0, Exchange::default()),
-            Start::Resume(s) => {
-                let r = s.reals_n(&format!("{key}.books"), 3).map_err(state_error)?;
-                let c = s.counts(&format!("{key}.book_counts")).map_err(state_error)?;
-                let [created, removed] = c else {
-                    return Err(state_error(sph_core::CoreError::State {
-                        key: format!("{key}.book_counts"),
-                        problem: format!("holds {} counts, expected 2", c.len()),
-                    }));
-                };
-                (r[0], Exchange { created: *created, removed: *removed, mass_in: r[1], mass_out: r[2] })
-            }
+            Start::Resume(s) => (
+                s.real(&format!("{key}.books_time")).map_err(state_error)?,
+                Exchange::restore_state(&format!("{key}.books"), s).map_err(state_error)?,
+            ),
         };
         Ok(Self { case, csv, row: Vec::with_capacity(header.len()), last_books })
     }
@@ -90,9 +83,9 @@ impl<const D: usize> Observer<D> for Diagnostics<'_> {
 
     fn save_state(&mut self, key: &str, s: &mut State) -> Result<(), CaseError> {
         s.put_count(format!("{key}.csv"), self.csv.flushed_len()?);
-        let (t, b) = self.last_books;
-        s.put_reals(format!("{key}.books"), &[t, b.mass_in, b.mass_out]);
-        s.put_counts(format!("{key}.book_counts"), &[b.created, b.removed]);
+        let (t, books) = self.last_books;
+        s.put_real(format!("{key}.books_time"), t);
+        books.save_state(&format!("{key}.books"), s);
         Ok(())
     }
 
