@@ -9,7 +9,7 @@
 //! run (files are flushed, not changed), so a run with checkpoints and one without take the
 //! same steps, and a resumed run takes them too.
 
-use super::observer::{advance, state_error};
+use super::observer::{advance, due_after, state_error};
 use crate::CaseError;
 use sph_core::{Real, State};
 use std::path::{Path, PathBuf};
@@ -114,19 +114,17 @@ impl Checkpointer {
         resume: Option<&State>,
         time: Real,
     ) -> Result<Self, CaseError> {
-        let next = match (every, resume) {
-            (_, Some(s)) => s.real("run.next_checkpoint").map_err(state_error)?,
-            (CheckpointEvery::Simulated(t), None) => t,
+        // The first checkpoint is due one interval after the start; a resumed run's next one
+        // lies within one interval after its time.
+        let interval = match every {
+            CheckpointEvery::Simulated(t) => t,
             _ => Real::INFINITY,
         };
-        // A resumed run's next checkpoint lies within one interval after its time.
-        let fits = match every {
-            CheckpointEvery::Simulated(t) => {
-                next > time - t && next <= time + t * (1.0 + 1e-9) + 1e-12 * time.abs()
-            }
-            _ => next == Real::INFINITY,
+        let next = match resume {
+            Some(s) => s.real("run.next_checkpoint").map_err(state_error)?,
+            None => interval,
         };
-        if !fits {
+        if !due_after(next, time, interval) {
             return Err(CaseError::invalid(
                 "run.next_checkpoint",
                 next,

@@ -388,12 +388,7 @@ impl<'a, const D: usize> Schedule<'a, D> {
             // Saved after a step at `time`: each observer is next due within one interval
             // after it (the loop that advances it then ends at once).
             let (next, interval) = (v[0], o.interval());
-            let fits = if interval.is_finite() {
-                next > time - interval && next <= time + interval * (1.0 + 1e-9) + 1e-12 * time.abs()
-            } else {
-                next == Real::INFINITY
-            };
-            if !fits || v[1].is_nan() || v[1] > time {
+            if !observer::due_after(next, time, interval) || v[1].is_nan() || v[1] > time {
                 return Err(CaseError::invalid(
                     "schedule.due",
                     format!("{} due at {next} s, last at {} s", o.name(), v[1]),

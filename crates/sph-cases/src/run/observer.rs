@@ -137,3 +137,14 @@ pub fn advance(next: &mut Real, time: Real, interval: Real) {
         Real::INFINITY
     };
 }
+
+/// Whether `next` can be a due time that [`advance`] left after `time`: within one `interval`
+/// after it (to round-off), or infinity for an infinite interval. A restored due time that
+/// is not is refused, so the advancing loop ends at once.
+pub fn due_after(next: Real, time: Real, interval: Real) -> bool {
+    if interval.is_finite() {
+        next > time - interval && next <= time + interval * (1.0 + 1e-9) + 1e-12 * time.abs()
+    } else {
+        next == Real::INFINITY
+    }
+}
