@@ -181,11 +181,14 @@ impl<const D: usize> VerletList<D> {
         let stale = grown || self.is_stale(positions, radius, generation) || self.passive_changed(passive);
         if stale {
             self.set_passive(passive);
-            let skin = self.skin_fraction * kappa * if hs.is_empty() { 0.0 } else { h_min };
-            self.build_rows(positions, radius, skin, generation, Some((hs, kappa)))?;
-            self.reference_h.clear();
-            self.reference_h.extend_from_slice(hs);
-            self.kappa = kappa;
+            self.rebuild_variable_h(
+                positions,
+                hs,
+                kappa,
+                radius,
+                if hs.is_empty() { 0.0 } else { h_min },
+                generation,
+            )?;
         }
         Ok(stale)
     }
@@ -223,8 +226,22 @@ impl<const D: usize> VerletList<D> {
         }
         assert_eq!(reference.len(), hs.len(), "one smoothing length per position");
         let h_min = hs.iter().copied().fold(Real::INFINITY, Real::min);
+        self.rebuild_variable_h(reference, hs, kappa, radius, h_min, generation)
+    }
+
+    /// A variable-h build for `radius` = kappa max h, with the skin of the smallest h, and
+    /// the smoothing lengths and support it was made for.
+    fn rebuild_variable_h(
+        &mut self,
+        positions: &[Vector<D>],
+        hs: &[Real],
+        kappa: Real,
+        radius: Real,
+        h_min: Real,
+        generation: u64,
+    ) -> Result<(), NeighbourError> {
         let skin = self.skin_fraction * kappa * h_min;
-        self.build_rows(reference, radius, skin, generation, Some((hs, kappa)))?;
+        self.build_rows(positions, radius, skin, generation, Some((hs, kappa)))?;
         self.reference_h.clear();
         self.reference_h.extend_from_slice(hs);
         self.kappa = kappa;

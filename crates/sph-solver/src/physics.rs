@@ -157,8 +157,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
         // and the load on it see only the fluid, and a wall-wall pair of fixed walls adds
         // exactly zero to both. In 3D the walls outnumber the fluid and most of their pairs
         // were wall-wall ones.
-        self.passive.clear();
-        self.passive.extend(particles.kinds().iter().map(|&k| k == ParticleKind::Boundary));
+        self.set_passive(particles);
         // Uniform h: one radius (what every unrefined run does). Variable h (a refined run):
         // rows by each pair's own support, so fine particles do not carry the coarse radius.
         if h_min == h_max {
@@ -178,6 +177,12 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
             )?;
         }
         Ok(())
+    }
+
+    /// The particles whose list rows hold only active neighbours: the walls.
+    fn set_passive(&mut self, particles: &ParticleSet<D>) {
+        self.passive.clear();
+        self.passive.extend(particles.kinds().iter().map(|&k| k == ParticleKind::Boundary));
     }
 
     /// Pressure of every particle from its density.
@@ -429,8 +434,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> For
             .into());
         }
         let rk = s.reals_n(&format!("{prefix}.search.radius_kappa"), 2)?;
-        self.passive.clear();
-        self.passive.extend(particles.kinds().iter().map(|&k| k == ParticleKind::Boundary));
+        self.set_passive(particles);
         self.search.rebuild_from(&reference, hs, rk[0], rk[1], particles.generation(), &self.passive)?;
         Ok(())
     }
