@@ -6,26 +6,11 @@
 
 mod common;
 
+use common::Rng;
 use sph_cases::case::Case;
 use sph_cases::run::{checkpoints, resume, run_case, ResumeOptions, RunOptions};
 use sph_core::{Record, State};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-
-/// xorshift64*: the same inputs on every run.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
-    }
-
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-}
 
 const EXTREMES: [f64; 9] =
     [0.0, -0.0, -1.0, 1e308, -1e308, 1e-320, f64::NAN, f64::INFINITY, f64::NEG_INFINITY];

@@ -279,14 +279,8 @@ fn killed_and_resumed_equals_straight(test: &str, kills: usize, seed: u64) {
     let ok = Command::new(exe).args(args(&straight)).output().unwrap();
     assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
     let dir = common::out_dir(&format!("{test}-killed"));
-    let mut rng = seed;
-    let mut next = || {
-        // xorshift64*: a fixed sequence of delays for a given seed.
-        rng ^= rng >> 12;
-        rng ^= rng << 25;
-        rng ^= rng >> 27;
-        (rng.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
-    };
+    // A fixed sequence of delays for a given seed.
+    let mut rng = common::Rng(seed);
     let (mut killed, mut restarts) = (0, 0);
     loop {
         let fresh = checkpoints(&dir).map(|c| c.is_empty()).unwrap_or(true);
@@ -304,7 +298,7 @@ fn killed_and_resumed_equals_straight(test: &str, kills: usize, seed: u64) {
             assert!(out.status.success(), "last resume: {}", String::from_utf8_lossy(&out.stderr));
             break;
         }
-        std::thread::sleep(std::time::Duration::from_secs_f64(0.05 + 0.6 * next()));
+        std::thread::sleep(std::time::Duration::from_secs_f64(0.05 + 0.6 * rng.unit()));
         let _ = child.kill();
         let status = child.wait().unwrap();
         killed += 1;
