@@ -171,3 +171,127 @@ fn poiseuille_with_finer_levels_at_the_walls_stays_within_two_percent() {
         }
     }
 }
+
+/// The Re = 20 cylinder of tests/towing_tank.rs (D / dp = 6, the inlet 15 D upstream, the
+/// outlet 10 D downstream) with a ring of level 1 (square pattern, dp/2) within 1 D of the
+/// cylinder, for 0.4 s of flow. Checked:
+/// - the inlet/outlet books and the refinement ledger together account for every particle,
+///   exactly, every 0.05 s, and for the fluid's mass to round-off (fluid particles change
+///   mass only by crossing a boundary zone or by a split or merge);
+/// - the cylinder's walls are at the ring's spacing (h and volume of dp/2), as thick as at dp;
+/// - particles split on their way into the ring: every fluid particle in the ring, clear of
+///   its edge by the level-0 support and more than dp from the surface, is of level 1 at the
+///   end (nearer the surface a split that would put a daughter closer than its spacing to a
+///   wall particle is blocked and counted);
+/// - particles leaving the ring merge back: no fluid particle of level 1 is left more than
+///   the merge margin (two level-0 h) plus the distance the stream carries it between two
+///   passes outside the ring, except those without partners (fewer than 1% of those that
+///   merged).
+#[test]
+fn a_towing_tank_with_a_refined_ring_accounts_for_every_particle() {
+    use sph_boundary::{BODY, WALL_VOLUME};
+    let mut case: Case = common::case("cylinder_re20_2d.ron");
+    let sets = [
+        sph_cases::overrides::parse_assignment("dp=0.016666666666666666").unwrap(),
+        sph_cases::overrides::parse_assignment(
+            "refinement=Some((pattern: Square, regions: [Band(body: 0, width: 0.1, level: 1)]))",
+        )
+        .unwrap(),
+    ];
+    case = sph_cases::overrides::apply(&case, &sets).unwrap();
+    let (dp, h0, width, radius) = (case.dp, case.h(), 0.1, 0.05);
+    let centre = Vector::<2>::new(1.5, 1.0);
+    let distance = |x: &Vector<2>| (x - centre).norm() - radius;
+    let (mut solver, _) = build::solver::<2>(&case).unwrap();
+    let moving = |p: &ParticleSet<2>| {
+        let fluid_mass: Real =
+            (0..p.len()).filter(|&i| p.kinds()[i] == ParticleKind::Fluid).map(|i| p.masses()[i]).sum();
+        let count = (0..p.len()).filter(|&i| p.kinds()[i] != ParticleKind::Boundary).count() as i64;
+        (count, fluid_mass)
+    };
+    // The walls of the body: h and volume of the ring's spacing, layers as thick as at dp.
+    {
+        let p = solver.particles();
+        let (body, vol) = (p.scalar_field(BODY).unwrap(), p.scalar_field(WALL_VOLUME).unwrap());
+        let walls: Vec<usize> = (0..p.len()).filter(|&i| p.scalar(body)[i] == 1.0).collect();
+        assert!(!walls.is_empty());
+        for &i in &walls {
+            assert!(
+                (p.smoothing_lengths()[i] / (0.5 * h0) - 1.0).abs() < 1e-12,
+                "wall h {}",
+                p.smoothing_lengths()[i]
+            );
+            assert!(
+                (p.scalar(vol)[i] / (0.25 * dp * dp) - 1.0).abs() < 1e-12,
+                "wall volume {}",
+                p.scalar(vol)[i]
+            );
+        }
+        let deepest = walls.iter().map(|&i| -distance(&p.positions()[i])).fold(0.0, Real::max);
+        let layers = case.wall_layers() as Real;
+        assert!(
+            deepest > (layers - 0.5) * dp - 0.25 * dp,
+            "wall {deepest} m thick, {layers} layers of dp wanted"
+        );
+    }
+    let (n_built, _) = moving(solver.particles());
+    let n0 = n_built - solver.refined().net();
+    let m0 = moving(solver.particles()).1;
+    let mut next = 0.05;
+    while solver.time() < 0.4 {
+        solver.step().unwrap();
+        if solver.time() < next {
+            continue;
+        }
+        next += 0.05;
+        let (e, r) = (solver.exchanged(), solver.refined());
+        let (n, m) = moving(solver.particles());
+        assert_eq!(
+            n,
+            n0 + e.created as i64 - e.removed as i64 + r.net(),
+            "t = {}: particles not accounted for by the books ({e:?}) and the ledger ({r:?})",
+            solver.time()
+        );
+        let expected = m0 + e.mass_in - e.mass_out + (r.mass_created - r.mass_removed);
+        assert!(
+            (m / expected - 1.0).abs() < 1e-12,
+            "t = {}: fluid mass {m} vs books {expected}",
+            solver.time()
+        );
+    }
+    let p = solver.particles();
+    let r = solver.refined();
+    let level = p.scalar(p.scalar_field(sph_refine::LEVEL).unwrap());
+    let fluid: Vec<usize> = (0..p.len()).filter(|&i| p.kinds()[i] == ParticleKind::Fluid).collect();
+    // In the ring, clear of its edge by the level-0 support and more than dp from the
+    // surface: all split. (Closer to the surface a daughter may come within its spacing of
+    // a wall particle, which blocks the split; from dp out, the square's daughters, dp/4 from
+    // their parent along each axis, stay 0.89 dp from the first wall layer, dp/4 inside.)
+    let coarse_inside = fluid
+        .iter()
+        .filter(|&&i| {
+            let d = distance(&p.positions()[i]);
+            level[i] == 0.0 && d > dp && d < width - 2.0 * h0
+        })
+        .count();
+    // Outside, beyond the merge margin and one pass of travel at twice U (the stream's
+    // fastest): merged back, but for lone daughters.
+    let every = case.refinement.as_ref().unwrap().every as Real;
+    let travel = 2.0 * 1.0 * every * solver.last_dt();
+    let fine_outside = fluid
+        .iter()
+        .filter(|&&i| level[i] == 1.0 && distance(&p.positions()[i]) > width + 2.0 * h0 + travel + dp)
+        .count();
+    eprintln!(
+        "ring: {r:?}; coarse particles inside {coarse_inside}, fine ones outside {fine_outside}; \
+         books {:?}",
+        solver.exchanged()
+    );
+    assert!(r.splits > 0 && r.merges > 0);
+    assert_eq!(coarse_inside, 0, "coarse particles in the ring ({} splits blocked near the wall)", r.blocked);
+    assert!(
+        (fine_outside as u64) * 100 <= r.merges,
+        "{fine_outside} fine particles outside, {} merges",
+        r.merges
+    );
+}

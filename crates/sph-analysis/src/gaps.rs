@@ -109,7 +109,7 @@ pub struct TankMeasure {
 #[derive(Debug)]
 pub struct TankGeometry {
     segments: Vec<Segment>,
-    bodies: Vec<Box<dyn Shape2>>,
+    bodies: Vec<GapBody>,
     /// Still-water level, m.
     level: Real,
     floor: Real,
@@ -124,7 +124,7 @@ impl TankGeometry {
         level: Real,
         side_walls: bool,
         lid: bool,
-        bodies: Vec<Box<dyn Shape2>>,
+        bodies: Vec<GapBody>,
     ) -> Self {
         let (x0, y0, x1, y1) = (min[0], min[1], max[0], max[1]);
         let segment = |name, a: [Real; 2], b: [Real; 2], n: [Real; 2], bins| Segment {
@@ -145,6 +145,18 @@ impl TankGeometry {
         }
         Self { segments, bodies, level, floor: y0 }
     }
+}
+
+/// A body as the gap measures see it: its outline, and the particle spacing beside it as a
+/// fraction of the case's dp (1 at uniform resolution; 1/2 where a refined band of one level
+/// of the square pattern holds the body and its walls). Its gaps are measured against that
+/// spacing and the h that goes with it: G = (<d1> - s/2) / h_s.
+#[derive(Debug)]
+pub struct GapBody {
+    /// The outline.
+    pub shape: Box<dyn Shape2>,
+    /// Spacing beside the body over dp (in (0, 1]).
+    pub scale: Real,
 }
 
 /// The resolution and fluid of a snapshot, as the measures need them.
@@ -247,9 +259,10 @@ pub fn measure_tank<K: Kernel<2>>(
     Ok(TankMeasure { bins, surfaces, pressure_error, probes, probe_pressure, probe_exact, pressure_scale })
 }
 
-/// Appends the per-bin and whole-surface gaps of each body to `bins` and `surfaces`.
+/// Appends the per-bin and whole-surface gaps of each body to `bins` and `surfaces`, each at
+/// its own spacing (dp and h times its scale).
 fn body_gaps(
-    bodies: &[Box<dyn Shape2>],
+    bodies: &[GapBody],
     particles: &ParticleSet<2>,
     c: &CellList<2>,
     dp: Real,
@@ -258,7 +271,8 @@ fn body_gaps(
     surfaces: &mut Vec<SurfaceGap>,
 ) {
     let pos = particles.positions();
-    for shape in bodies {
+    for body in bodies {
+        let (shape, dp, h) = (&body.shape, dp * body.scale, h * body.scale);
         let names = shape.bin_names();
         let mut acc = vec![Acc::default(); names.len()];
         let mut all = Acc::default();
@@ -293,7 +307,7 @@ fn body_gaps(
 /// # Errors
 /// A particle set that the cell list refuses.
 pub fn measure_bodies(
-    bodies: &[Box<dyn Shape2>],
+    bodies: &[GapBody],
     res: Resolution,
     particles: &ParticleSet<2>,
 ) -> Result<BodyGaps, AnalysisError> {

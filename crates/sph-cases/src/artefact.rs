@@ -14,7 +14,7 @@ use crate::build;
 use crate::case::{BoundaryName, Case, KernelName, ViscosityConfig};
 use crate::CaseError;
 use sph_analysis::gaps::{
-    self, BinGap, BodyGaps, Resolution, StillFluid, SurfaceGap, TankGeometry, TankMeasure,
+    self, BinGap, BodyGaps, GapBody, Resolution, StillFluid, SurfaceGap, TankGeometry, TankMeasure,
 };
 use sph_analysis::poiseuille::poiseuille_error;
 use sph_core::{ParticleSet, Real};
@@ -34,7 +34,7 @@ fn tank_geometry(case: &Case) -> Result<TankGeometry, CaseError> {
         case.fluid_top(),
         !case.is_periodic(0),
         g.closed_top,
-        case.body_shapes()?,
+        gap_bodies(case)?,
     ))
 }
 
@@ -60,7 +60,19 @@ pub fn measure_bodies(case: &Case, particles: &ParticleSet<2>) -> Result<BodyGap
     if case.dimension != 2 {
         return Err(CaseError::invalid("dimension", case.dimension, "2 (the artefact measures are 2D)"));
     }
-    Ok(gaps::measure_bodies(&case.body_shapes()?, resolution(case), particles)?)
+    Ok(gaps::measure_bodies(&gap_bodies(case)?, resolution(case), particles)?)
+}
+
+/// The bodies of a 2D case for the gap measures, each at the spacing of its walls (the finest
+/// level of refinement that holds it, [`build::refine::body_wall_spacings`]).
+fn gap_bodies(case: &Case) -> Result<Vec<GapBody>, CaseError> {
+    let spacings = build::refine::body_wall_spacings(case);
+    Ok(case
+        .body_shapes()?
+        .into_iter()
+        .zip(spacings)
+        .map(|(shape, s)| GapBody { shape, scale: s / case.dp })
+        .collect())
 }
 
 /// The case with another wall model (and the wall-slip field left to the model's default).

@@ -148,11 +148,14 @@ pub fn particles<const D: usize>(
     // Tank walls belong to no body (0), the particles of body b to b + 1.
     let mut walls: Vec<_> = tank_walls(&tmin, &tmax, dp, layers, geo.closed_top, case.open_ends::<D>())
         .into_iter()
-        .map(|(x, m)| (x, m, 0.0))
+        .map(|(x, m)| (x, m, 0.0, dp))
         .collect();
     walls.extend(body_walls::<D>(case, &shapes, &boxes));
-    for (x, mirror, body) in walls {
+    for (x, mirror, body, s) in walls {
         let p = hydrostatic(&x);
+        // A body inside a refined region has walls at that region's spacing (the same mass
+        // per volume and h per spacing as the tank's).
+        let (mass, h) = if s == dp { (mass, h) } else { (case.rho0 * s.powi(D as i32), case.h_over_dp * s) };
         set.push(NewParticle {
             position: x,
             velocity: Vector::<D>::zeros(),
@@ -185,14 +188,19 @@ fn box_corners<const D: usize>(case: &Case) -> Vec<(usize, Vector<D>, Vector<D>)
         .collect()
 }
 
-/// The wall particles of the bodies, each with its mirror vector and its body value b + 1:
-/// the layers of the 2D outlines `shapes`, or of the 3D `boxes`.
+/// The wall particles of the bodies, each with its mirror vector, its body value b + 1 and
+/// its spacing: the layers of the 2D outlines `shapes`, or of the 3D `boxes`. A body in a
+/// refined region has the region's spacing ([`refine::body_wall_spacings`]) and as many more
+/// layers as keep the wall as thick as at dp, so coarse fluid that reaches it still finds a
+/// full support of wall behind the surface.
 fn body_walls<const D: usize>(
     case: &Case,
     shapes: &[Box<dyn Shape2>],
     boxes: &[(usize, Vector<D>, Vector<D>)],
-) -> Vec<(Vector<D>, Vector<D>, Real)> {
-    let (dp, layers, geo) = (case.dp, case.wall_layers(), &case.geometry);
+) -> Vec<(Vector<D>, Vector<D>, Real, Real)> {
+    let geo = &case.geometry;
+    let spacings = refine::body_wall_spacings(case);
+    let layers_at = |s: Real| (case.wall_layers() as Real * case.dp / s - 1e-9).ceil() as usize;
     let mut walls = Vec::new();
     if D == 3 {
         let (tmin, mut top) = (to_vector::<D>(&geo.tank_min), to_vector::<D>(&geo.tank_max));
@@ -201,18 +209,21 @@ fn body_walls<const D: usize>(
             top[D - 1] = Real::INFINITY;
         }
         for (b, lo, hi) in boxes {
-            for (x, m) in box_body(lo, hi, &tmin, &top, dp, layers) {
-                walls.push((x, m, (b + 1) as Real));
+            let s = spacings[*b];
+            for (x, m) in box_body(lo, hi, &tmin, &top, s, layers_at(s)) {
+                walls.push((x, m, (b + 1) as Real, s));
             }
         }
     }
     if D == 2 {
         for (b, shape) in shapes.iter().enumerate() {
-            for (x, m) in body_particles(&**shape, dp, layers) {
+            let s = spacings[b];
+            for (x, m) in body_particles(&**shape, s, layers_at(s)) {
                 walls.push((
                     Vector::<D>::from_fn(|k, _| x[k]),
                     Vector::<D>::from_fn(|k, _| m[k]),
                     (b + 1) as Real,
+                    s,
                 ));
             }
         }

@@ -106,3 +106,51 @@ pub fn refiner<const D: usize, K: Kernel<D>>(
         .map_err(|e| CaseError::invalid("refinement", "-", e.to_string()))?;
     Ok(Box::new(refinement))
 }
+
+/// The level of each body's wall particles: the finest level of the regions that hold the
+/// whole body (a band around it, or a box around its bounds), 0 without refinement. The fluid
+/// beside a body in a band is of the band's level, and a wall of coarse particles beside it
+/// would be sampled at a spacing the fluid does not have (a fine particle between two coarse
+/// wall particles sees a dent).
+pub fn body_wall_levels(case: &Case) -> Vec<u8> {
+    let bodies = &case.geometry.bodies;
+    let Some(r) = &case.refinement else {
+        return vec![0; bodies.len()];
+    };
+    (0..bodies.len())
+        .map(|b| {
+            let bounds = match &bodies[b] {
+                crate::case::BodyConfig::Box { min, max } => Some((min.clone(), max.clone())),
+                body => body.shape().ok().map(|s| {
+                    let (lo, hi) = s.bounds();
+                    (vec![lo.x, lo.y], vec![hi.x, hi.y])
+                }),
+            };
+            r.regions
+                .iter()
+                .filter(|region| match region {
+                    RegionConfig::Band { body, .. } => *body == b,
+                    RegionConfig::Box { min, max, .. } => bounds.as_ref().is_some_and(|(lo, hi)| {
+                        (0..lo.len().min(min.len())).all(|k| min[k] <= lo[k] && hi[k] <= max[k])
+                    }),
+                })
+                .map(|region| match region {
+                    RegionConfig::Band { level, .. } | RegionConfig::Box { level, .. } => *level,
+                })
+                .max()
+                .unwrap_or(0)
+        })
+        .collect()
+}
+
+/// The ratio of the spacings of two successive levels of a case's refinement (1 without).
+pub fn level_ratio(case: &Case) -> Real {
+    case.refinement.as_ref().map_or(1.0, |r| pattern(r.pattern).level_ratio())
+}
+
+/// The particle spacing of each body's walls, m: dp over the level ratio to the power of its
+/// wall level ([`body_wall_levels`]).
+pub fn body_wall_spacings(case: &Case) -> Vec<Real> {
+    let ratio = level_ratio(case);
+    body_wall_levels(case).into_iter().map(|l| case.dp / ratio.powi(l as i32)).collect()
+}

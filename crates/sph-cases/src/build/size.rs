@@ -63,15 +63,18 @@ pub fn count<const D: usize>(case: &Case) -> Result<ParticleCount, CaseError> {
     let layers = case.wall_layers();
     let mut walls = tank_wall_count(&min, &max, dp, layers, g.closed_top, case.open_ends::<D>())
         .ok_or_else(|| too_many("the tank walls"))? as u64;
+    // Bodies in refined regions have walls at the region's spacing, as thick as at dp.
+    let spacings = super::refine::body_wall_spacings(case);
+    let layers_at = |s: Real| (layers as Real * dp / s - 1e-9).ceil() as usize;
     if D == 2 {
-        for shape in case.body_shapes()? {
-            let n = body_particle_estimate(&*shape, dp, layers).ok_or_else(|| too_many("a body"))?;
+        for (shape, &s) in case.body_shapes()?.iter().zip(&spacings) {
+            let n = body_particle_estimate(&**shape, s, layers_at(s)).ok_or_else(|| too_many("a body"))?;
             walls = walls.saturating_add(n);
         }
     }
-    for body in &g.bodies {
+    for (body, &s) in g.bodies.iter().zip(&spacings) {
         if let BodyConfig::Box { min, max } = body {
-            let n = box_points(&to_vector::<D>(min), &to_vector::<D>(max), dp)
+            let n = box_points(&to_vector::<D>(min), &to_vector::<D>(max), s)
                 .ok_or_else(|| too_many("a body"))?;
             walls = walls.saturating_add(n as u64);
         }
