@@ -12,6 +12,10 @@ pub struct Ledger {
     /// Splits not made because a daughter would have come closer than its spacing to a wall
     /// particle (the parent stays as it is and is tried again at the next pass).
     pub blocked: u64,
+    /// Merges not made because the merged particle would have come closer than half its
+    /// spacing to another particle, or its group was spread wider than that spacing (the
+    /// members stay and are tried again at the next pass).
+    pub merge_blocked: u64,
     /// Particles created (daughters and merged particles).
     pub created: u64,
     /// Particles removed (parents and merge members).
@@ -27,6 +31,7 @@ impl std::ops::AddAssign for Ledger {
         self.splits += o.splits;
         self.merges += o.merges;
         self.blocked += o.blocked;
+        self.merge_blocked += o.merge_blocked;
         self.created += o.created;
         self.removed += o.removed;
         self.mass_created += o.mass_created;

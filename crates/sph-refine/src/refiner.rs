@@ -275,6 +275,7 @@ impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
             }
             groups.push(g.into_iter().map(|b| candidates[b]).collect());
         }
+        let groups = self.clear_groups(particles, groups, &mut ledger)?;
         let mut gone = vec![false; particles.len()];
         for g in &groups {
             let merged = self.merged(particles, g, lv);
@@ -294,6 +295,54 @@ impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
         }
         particles.remove_where(|i| i < gone.len() && gone[i]);
         Ok(ledger)
+    }
+
+    /// The groups whose merged particle would be clear: its members within the merged level's
+    /// spacing of their centre of mass (a group strung out along a shear layer would put
+    /// one heavy particle where the fluid was thin), and no other particle, nor an earlier
+    /// merge of this pass, closer to that centre than half its spacing (the clump the
+    /// still-tank test forbids). The others are counted in `merge_blocked`; their members
+    /// stay as they are and are tried again at the next pass.
+    fn clear_groups(
+        &self,
+        particles: &ParticleSet<D>,
+        groups: Vec<Vec<usize>>,
+        ledger: &mut Ledger,
+    ) -> Result<Vec<Vec<usize>>, RefineError> {
+        let lv = self.level_handle()?;
+        let (x, m, kind) = (particles.positions(), particles.masses(), particles.kinds());
+        let others: Vec<usize> = (0..particles.len()).filter(|&i| kind[i] != ParticleKind::Buffer).collect();
+        let ox: Vec<Vector<D>> = others.iter().map(|&i| x[i]).collect();
+        let mut cells = CellList::new();
+        cells.update(&ox, 0.5 * self.spacing(0)).map_err(|e| RefineError::Particles(e.to_string()))?;
+        let mut in_group = vec![false; particles.len()];
+        let mut accepted: Vec<(Vector<D>, Real)> = Vec::new();
+        let mut out = Vec::with_capacity(groups.len());
+        for g in groups {
+            let mass: Real = g.iter().map(|&i| m[i]).sum();
+            let xm = g.iter().map(|&i| x[i] * m[i]).sum::<Vector<D>>() / mass;
+            let s = self.spacing(particles.scalar(lv)[g[0]] as u8 - 1);
+            let compact = g.iter().all(|&i| (x[i] - xm).norm() <= s);
+            for &i in &g {
+                in_group[i] = true;
+            }
+            let mut clear = compact;
+            if clear {
+                let c2 = (0.5 * s).powi(2);
+                cells.for_each_within(&ox, &xm, |k, _, r2| clear &= in_group[others[k]] || r2 >= c2);
+                clear &= accepted.iter().all(|(y, t)| (y - xm).norm() >= 0.5 * s.max(*t));
+            }
+            for &i in &g {
+                in_group[i] = false;
+            }
+            if clear {
+                accepted.push((xm, s));
+                out.push(g);
+            } else {
+                ledger.merge_blocked += 1;
+            }
+        }
+        Ok(out)
     }
 
     /// The particle that replaces group `g`: summed mass, mass-weighted position, velocity and
@@ -531,6 +580,39 @@ mod tests {
         assert!(p.ids()[1..].iter().all(|id| id.0 >= 2));
         assert!(p.scalar(tag)[1..].iter().all(|&t| t == 7.0));
         assert!(p.smoothing_lengths()[1..].iter().all(|&h| (h - 0.0075).abs() < 1e-15));
+    }
+
+    /// Four particles of level 1 merge where nothing else is near; with another particle
+    /// where the merged one would go, or with the group spread wider than the merged spacing
+    /// about its centre, they do not, and the refusal is counted.
+    #[test]
+    fn a_merge_onto_another_particle_or_of_a_spread_group_is_blocked() {
+        let far = BoxRegion { min: Vector::<2>::new(5.0, 5.0), max: Vector::<2>::new(6.0, 6.0), level: 1 };
+        let merge = |fine: &[[Real; 2]], extra: Option<[Real; 2]>| {
+            let mut p = ParticleSet::<2>::new();
+            let lv = p.add_scalar_field(LEVEL).unwrap();
+            for x in fine {
+                p.push(fluid(Vector::<2>::new(x[0], x[1]), Vector::<2>::zeros(), 0.025, 0.0075));
+                let last = p.len() - 1;
+                p.scalar_mut(lv)[last] = 1.0;
+            }
+            if let Some(x) = extra {
+                p.push(fluid(Vector::<2>::new(x[0], x[1]), Vector::<2>::zeros(), 0.1, 0.015));
+            }
+            let mut back = scheme(Pattern::Square, far.clone(), true);
+            back.initialise(&mut p).unwrap();
+            let ledger = back.apply(&mut p, 1).unwrap();
+            (ledger.merges, ledger.merge_blocked)
+        };
+        // Daughters of a parent at (0.5, 0.5), dp = 0.01 m.
+        let block = [[0.4975, 0.4975], [0.5025, 0.4975], [0.4975, 0.5025], [0.5025, 0.5025]];
+        assert_eq!(merge(&block, None), (1, 0));
+        // A particle 0.4 dp from where the merged one would be; then one 0.6 dp away.
+        assert_eq!(merge(&block, Some([0.504, 0.5])), (0, 1));
+        assert_eq!(merge(&block, Some([0.506, 0.5])), (1, 0));
+        // Lopsided: the first member 1.05 dp from the group's centre (all within its support).
+        let lopsided = [[0.5, 0.5], [0.514, 0.5], [0.514, 0.502], [0.514, 0.498]];
+        assert_eq!(merge(&lopsided, None), (0, 1));
     }
 
     #[test]

@@ -267,7 +267,10 @@ impl<const D: usize> Solver<D> {
         s.put_counts("solver.counts", &[self.steps, self.capped_shifts]);
         self.exchanged.save_state("solver.exchanged", s);
         let l = &self.refined;
-        s.put_counts("solver.refined.counts", &[l.splits, l.merges, l.blocked, l.created, l.removed]);
+        s.put_counts(
+            "solver.refined.counts",
+            &[l.splits, l.merges, l.blocked, l.merge_blocked, l.created, l.removed],
+        );
         s.put_reals("solver.refined.mass", &[l.mass_created, l.mass_removed]);
         self.model.save_state("solver.model", &self.particles, s);
         self.open.save_state("solver.open", s);
@@ -310,14 +313,15 @@ impl<const D: usize> Solver<D> {
         }
         (self.steps, self.capped_shifts) = (steps, capped);
         self.exchanged = Exchange::restore_state("solver.exchanged", s)?;
-        let c = s.counts_n("solver.refined.counts", 5)?;
+        let c = s.counts_n("solver.refined.counts", 6)?;
         let m = s.reals_n("solver.refined.mass", 2)?;
         self.refined = Ledger {
             splits: c[0],
             merges: c[1],
             blocked: c[2],
-            created: c[3],
-            removed: c[4],
+            merge_blocked: c[3],
+            created: c[4],
+            removed: c[5],
             mass_created: m[0],
             mass_removed: m[1],
         };

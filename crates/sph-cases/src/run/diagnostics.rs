@@ -33,10 +33,11 @@ const COLUMNS: [&str; 15] = [
 
 /// The refinement ledger's columns (runs with `refinement`), counts since the start, the
 /// initial refinement included; masses in kg (2D: kg/m).
-const REFINEMENT_COLUMNS: [&str; 7] = [
+const REFINEMENT_COLUMNS: [&str; 8] = [
     "splits",
     "merges",
     "split_blocked",
+    "merge_blocked",
     "refine_created",
     "refine_removed",
     "refine_mass_created",
@@ -129,6 +130,7 @@ impl<const D: usize> Observer<D> for Diagnostics<'_> {
                 l.splits as Real,
                 l.merges as Real,
                 l.blocked as Real,
+                l.merge_blocked as Real,
                 l.created as Real,
                 l.removed as Real,
                 l.mass_created,
