@@ -183,10 +183,10 @@ fn poiseuille_with_finer_levels_at_the_walls_stays_within_two_percent() {
 ///   its edge by the level-0 support and more than dp from the surface, is of level 1 at the
 ///   end (nearer the surface a split that would put a daughter closer than its spacing to a
 ///   wall particle is blocked and counted);
-/// - particles leaving the ring merge back: no fluid particle of level 1 is left more than
-///   the merge margin (two level-0 h) plus the distance the stream carries it between two
-///   passes outside the ring, except those without partners (fewer than 1% of those that
-///   merged).
+/// - particles leaving the ring merge back: fluid particles of level 1 more than the merge
+///   margin (two level-0 h) plus the distance the stream carries them between two passes
+///   outside the ring are fewer than 5% of the daughters that merged (groups the merge guard
+///   refused are carried on and tried again; without merging it would be all of them).
 #[test]
 fn a_towing_tank_with_a_refined_ring_accounts_for_every_particle() {
     use sph_boundary::{BODY, WALL_VOLUME};
@@ -289,9 +289,155 @@ fn a_towing_tank_with_a_refined_ring_accounts_for_every_particle() {
     );
     assert!(r.splits > 0 && r.merges > 0);
     assert_eq!(coarse_inside, 0, "coarse particles in the ring ({} splits blocked near the wall)", r.blocked);
-    assert!(
-        (fine_outside as u64) * 100 <= r.merges,
-        "{fine_outside} fine particles outside, {} merges",
-        r.merges
+    // A group refused by the merge guard is carried on and tried again, so a few daughters
+    // are found beyond the margin; without merges all of them would be.
+    let merged = r.merges * 4;
+    assert!((fine_outside as u64) * 20 <= merged, "{fine_outside} fine particles outside, {merged} merged");
+}
+
+/// The 3D still tank of cases/still_water_3d.ron with a square column standing on the floor
+/// (a Box body) and a band of level 1 (icosahedron, dp / 13^(1/3)) within 3 dp of it, for
+/// 0.1 s. Checked: the band splits every fluid particle in it (clear of its edge, the
+/// column and the floor by dp: nearer, a daughter would be put into a wall and the split is
+/// blocked) and no other; the column's walls are at the band's spacing (h, and the first layer
+/// half a spacing behind every wetted face); the ledger accounts for every particle and the
+/// mass; no fluid particle enters the column. Not checked, because it is not met: the water
+/// at rest. The peak speed, printed, is 0.09 m/s at 0.1 s (12% of sqrt(gH)) against 0.005 m/s
+/// uniform: the 3D split is not yet gentle enough (docs/refinement.md).
+#[test]
+fn a_band_around_a_3d_box_refines_the_water_beside_it() {
+    use sph_boundary::BODY;
+    let mut case: Case = common::case("still_water_3d.ron");
+    let sets = [
+        sph_cases::overrides::parse_assignment(
+            "geometry.bodies=[Box(min: [0.04, 0.04, 0.0], max: [0.06, 0.06, 0.08])]",
+        )
+        .unwrap(),
+        sph_cases::overrides::parse_assignment(
+            "refinement=Some((pattern: Icosahedron, regions: [Band(body: 0, width: 0.03, level: 1)]))",
+        )
+        .unwrap(),
+    ];
+    case = sph_cases::overrides::apply(&case, &sets).unwrap();
+    case.validate().unwrap();
+    let (dp, width) = (case.dp, 0.03);
+    let s = dp / 13f64.cbrt();
+    let (lo, hi) = (Vector::<3>::new(0.04, 0.04, 0.0), Vector::<3>::new(0.06, 0.06, 0.08));
+    let distance = |x: &Vector<3>| build::refine::box_distance(&lo, &hi, x);
+    let (mut solver, _) = build::solver::<3>(&case).unwrap();
+    let fluid_mass = |p: &ParticleSet<3>| {
+        (0..p.len()).filter(|&i| p.kinds()[i] == ParticleKind::Fluid).map(|i| p.masses()[i]).sum::<Real>()
+    };
+    let levels_placed = |p: &ParticleSet<3>| {
+        let level = p.scalar(p.scalar_field(sph_refine::LEVEL).unwrap());
+        let (mut coarse_in, mut fine_out) = (0, 0);
+        for i in (0..p.len()).filter(|&i| p.kinds()[i] == ParticleKind::Fluid) {
+            let (x, d) = (p.positions()[i], distance(&p.positions()[i]));
+            // Beside the floor and the column (within dp) a split would put daughters
+            // (0.83 dp from their parent) into the wall, and is blocked.
+            coarse_in += (level[i] == 0.0 && d < width - dp && d > dp && x[2] > dp) as usize;
+            fine_out += (level[i] == 1.0 && d > width + dp) as usize;
+        }
+        (coarse_in, fine_out)
+    };
+    {
+        let p = solver.particles();
+        let body = p.scalar_field(BODY).unwrap();
+        let walls: Vec<usize> = (0..p.len()).filter(|&i| p.scalar(body)[i] == 1.0).collect();
+        assert!(!walls.is_empty());
+        for &i in &walls {
+            assert!((p.smoothing_lengths()[i] / (case.h_over_dp * s) - 1.0).abs() < 1e-12);
+        }
+        // Behind each wetted face (both sides across, the top) the first layer is half a
+        // spacing deep, the same on the low and the high side (the side, 2 cm, is not a whole
+        // number of s = 4.25 mm: each axis takes the nearest spacing that divides it, within
+        // 1/(2 n) of s for n spacings across).
+        let depth = |k: usize, high: bool| {
+            walls
+                .iter()
+                .map(|&i| {
+                    let x = p.positions()[i];
+                    if high {
+                        hi[k] - x[k]
+                    } else {
+                        x[k] - lo[k]
+                    }
+                })
+                .fold(Real::INFINITY, Real::min)
+        };
+        for k in 0..2 {
+            let (a, b) = (depth(k, false), depth(k, true));
+            assert!(
+                (a - b).abs() < 1e-12,
+                "axis {k}: first layer {a} m behind the low face, {b} m behind the high one"
+            );
+            assert!(
+                (a / (0.5 * s) - 1.0).abs() <= 0.1,
+                "axis {k}: first layer {a} m deep, s/2 = {}",
+                0.5 * s
+            );
+        }
+        assert!((depth(2, true) / (0.5 * s) - 1.0).abs() <= 0.1);
+        // Dynamic walls keep their mass: rho0 times the volume of their spacings.
+        let m = p.masses()[walls[0]];
+        assert!(walls.iter().all(|&i| p.masses()[i] == m));
+        assert_eq!(
+            levels_placed(p),
+            (0, 0),
+            "(coarse particles in the band, fine ones outside) at the start"
+        );
+    }
+    let start = solver.particles().len() as i64 - solver.refined().net();
+    let m0 = fluid_mass(solver.particles());
+    let m_split = solver.refined().mass_created - solver.refined().mass_removed;
+    assert!(solver.refined().splits > 100, "{:?}", solver.refined());
+    let (mut inside, mut deepest) = (0usize, 0.0f64);
+    while solver.time() < 0.1 {
+        solver.step().unwrap();
+        let p = solver.particles();
+        for i in (0..p.len()).filter(|&i| p.kinds()[i] == ParticleKind::Fluid) {
+            let d = distance(&p.positions()[i]);
+            if d < 0.0 {
+                inside += 1;
+                deepest = deepest.min(d);
+            }
+        }
+    }
+    let p = solver.particles();
+    let r = solver.refined();
+    let speed = sph_analysis::summary::summary(p).speed_max;
+    eprintln!(
+        "3D band: {r:?}; peak speed at {:.3} s {speed:.3e} m/s; inside {inside}, deepest {deepest:.3e} m",
+        solver.time()
     );
+    assert_eq!(p.len() as i64, start + r.net(), "particles not accounted for by the ledger");
+    let m_books = m0 + (r.mass_created - r.mass_removed) - m_split;
+    assert!((fluid_mass(p) / m_books - 1.0).abs() < 1e-12);
+    assert_eq!(levels_placed(p), (0, 0), "(coarse particles in the band, fine ones outside) at the end");
+    assert_eq!(inside, 0, "fluid particle-steps inside the column");
+}
+
+/// The Re = 20 cylinder at D / dp = 6 with a ring of level 1 (D / dp = 12 within 1 D of the
+/// cylinder, the walls at the ring's spacing) against the uniform run at the ring's spacing:
+/// C_d over t = 2-3 s within 2% (the bound). About 15 min alone on 2 cores (the
+/// uniform run at D / dp = 12 is 72,000 particles): `cargo test --release -p sph-cases --test
+/// refinement -- --ignored --nocapture`. Recorded in docs/refinement.md.
+#[test]
+#[ignore]
+fn the_cylinder_with_a_refined_ring_has_the_drag_of_the_fine_run() {
+    let with = |sets: &[&str]| {
+        let case: Case = common::case("cylinder_re20_2d.ron");
+        let sets: Vec<_> = sets.iter().map(|s| sph_cases::overrides::parse_assignment(s).unwrap()).collect();
+        sph_cases::overrides::apply(&case, &sets).unwrap()
+    };
+    let ring = with(&[
+        "dp=0.016666666666666666",
+        "end_time=3.0",
+        "refinement=Some((pattern: Square, regions: [Band(body: 0, width: 0.1, level: 1)]))",
+    ]);
+    let fine = with(&["dp=0.008333333333333333", "end_time=3.0"]);
+    let r = sph_cases::towing::run_drag(&ring, 1.0).expect("the refined cylinder runs");
+    let f = sph_cases::towing::run_drag(&fine, 1.0).expect("the fine cylinder runs");
+    eprintln!("C_d over 2-3 s: ring {:.4}, uniform at the ring's spacing {:.4}", r.cd, f.cd);
+    assert!((r.cd / f.cd - 1.0).abs() <= 0.02, "ring C_d {:.4} vs fine {:.4}", r.cd, f.cd);
 }

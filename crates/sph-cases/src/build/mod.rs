@@ -78,7 +78,6 @@ pub fn particles<const D: usize>(
     // a horizontal body force starts at uniform density).
     let g = (-case.gravity[D - 1]).max(0.0);
     let volume = dp.powi(D as i32);
-    let mass = case.rho0 * volume;
     let geo = &case.geometry;
     let layers = case.wall_layers();
     let mut set = ParticleSet::<D>::new();
@@ -148,14 +147,14 @@ pub fn particles<const D: usize>(
     // Tank walls belong to no body (0), the particles of body b to b + 1.
     let mut walls: Vec<_> = tank_walls(&tmin, &tmax, dp, layers, geo.closed_top, case.open_ends::<D>())
         .into_iter()
-        .map(|(x, m)| (x, m, 0.0, dp))
+        .map(|(x, m)| (x, m, 0.0, dp, volume))
         .collect();
     walls.extend(body_walls::<D>(case, &shapes, &boxes));
-    for (x, mirror, body, s) in walls {
+    for (x, mirror, body, s, v) in walls {
         let p = hydrostatic(&x);
         // A body inside a refined region has walls at that region's spacing (the same mass
         // per volume and h per spacing as the tank's).
-        let (mass, h) = if s == dp { (mass, h) } else { (case.rho0 * s.powi(D as i32), case.h_over_dp * s) };
+        let (mass, h) = (case.rho0 * v, case.h_over_dp * s);
         set.push(NewParticle {
             position: x,
             velocity: Vector::<D>::zeros(),
@@ -188,16 +187,16 @@ fn box_corners<const D: usize>(case: &Case) -> Vec<(usize, Vector<D>, Vector<D>)
         .collect()
 }
 
-/// The wall particles of the bodies, each with its mirror vector, its body value b + 1 and
-/// its spacing: the layers of the 2D outlines `shapes`, or of the 3D `boxes`. A body in a
-/// refined region has the region's spacing ([`refine::body_wall_spacings`]) and as many more
-/// layers as keep the wall as thick as at dp, so coarse fluid that reaches it still finds a
-/// full support of wall behind the surface.
+/// The wall particles of the bodies, each with its mirror vector, its body value b + 1, its
+/// spacing and its volume: the layers of the 2D outlines `shapes`, or of the 3D `boxes`. A
+/// body in a refined region has the region's spacing ([`refine::body_wall_spacings`]) and as
+/// many more layers as keep the wall as thick as at dp, so coarse fluid that reaches it still
+/// finds a full support of wall behind the surface.
 fn body_walls<const D: usize>(
     case: &Case,
     shapes: &[Box<dyn Shape2>],
     boxes: &[(usize, Vector<D>, Vector<D>)],
-) -> Vec<(Vector<D>, Vector<D>, Real, Real)> {
+) -> Vec<(Vector<D>, Vector<D>, Real, Real, Real)> {
     let geo = &case.geometry;
     let spacings = refine::body_wall_spacings(case);
     let layers_at = |s: Real| (case.wall_layers() as Real * case.dp / s - 1e-9).ceil() as usize;
@@ -210,8 +209,25 @@ fn body_walls<const D: usize>(
         }
         for (b, lo, hi) in boxes {
             let s = spacings[*b];
-            for (x, m) in box_body(lo, hi, &tmin, &top, s, layers_at(s)) {
-                walls.push((x, m, (b + 1) as Real, s));
+            if s == case.dp {
+                for (x, m) in box_body(lo, hi, &tmin, &top, s, layers_at(s)) {
+                    walls.push((x, m, (b + 1) as Real, s, s.powi(D as i32)));
+                }
+                continue;
+            }
+            // A refined box: the box's sides are not whole multiples of the fine spacing, and a
+            // lattice from its lower corner would leave the upper faces' first layer up to a
+            // spacing deep. Each axis gets the spacing nearest s that divides the side, laid
+            // out at s in a frame stretched by that ratio and mapped back.
+            let ratio = Vector::<D>::from_fn(|k, _| {
+                let side = hi[k] - lo[k];
+                side / (side / s).round().max(1.0) / s
+            });
+            let to_frame = |x: &Vector<D>| Vector::<D>::from_fn(|k, _| lo[k] + (x[k] - lo[k]) / ratio[k]);
+            let volume = s.powi(D as i32) * ratio.iter().product::<Real>();
+            for (x, m) in box_body(lo, &to_frame(hi), &to_frame(&tmin), &to_frame(&top), s, layers_at(s)) {
+                let back = Vector::<D>::from_fn(|k, _| lo[k] + (x[k] - lo[k]) * ratio[k]);
+                walls.push((back, m.component_mul(&ratio), (b + 1) as Real, s, volume));
             }
         }
     }
@@ -224,6 +240,7 @@ fn body_walls<const D: usize>(
                     Vector::<D>::from_fn(|k, _| m[k]),
                     (b + 1) as Real,
                     s,
+                    s.powi(D as i32),
                 ));
             }
         }
