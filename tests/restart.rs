@@ -331,3 +331,32 @@ fn a_run_killed_twenty_times_at_random_ends_with_the_files_of_a_run_never_killed
 fn a_run_killed_two_hundred_times_at_random_ends_with_the_files_of_a_run_never_killed() {
     killed_and_resumed_equals_straight("restart-kill-long", 200, 0x2545_f491_4f6c_dd1d);
 }
+
+/// A checkpoint written before the ledger counted refused merges holds five refinement
+/// counts: it restores with none refused; six restore as they are; any other length is
+/// refused naming the record.
+#[test]
+fn refinement_counts_of_the_older_layout_restore_with_no_merges_refused() {
+    let case = case_with("dam_break_2d.ron", &[("dp", "0.02")]);
+    let (mut solver, _) = sph_cases::build::solver::<2>(&case).unwrap();
+    for _ in 0..3 {
+        solver.step().unwrap();
+    }
+    let mut state = sph_core::State::new();
+    solver.save_state(&mut state);
+    let restored = |counts: &[u64]| {
+        let mut s = state.clone();
+        s.put_counts("solver.refined.counts", counts);
+        let (mut fresh, _) = sph_cases::build::solver::<2>(&case).unwrap();
+        fresh.restore_state(&s).map(|_| fresh.refined())
+    };
+    let old = restored(&[7, 5, 3, 40, 30]).unwrap();
+    assert_eq!(
+        (old.splits, old.merges, old.blocked, old.merge_blocked, old.created, old.removed),
+        (7, 5, 3, 0, 40, 30)
+    );
+    let new = restored(&[7, 5, 3, 2, 40, 30]).unwrap();
+    assert_eq!((new.merge_blocked, new.created, new.removed), (2, 40, 30));
+    let e = restored(&[1, 2, 3]).unwrap_err().to_string();
+    assert!(e.contains("solver.refined.counts"), "{e}");
+}

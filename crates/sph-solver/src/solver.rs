@@ -313,7 +313,16 @@ impl<const D: usize> Solver<D> {
         }
         (self.steps, self.capped_shifts) = (steps, capped);
         self.exchanged = Exchange::restore_state("solver.exchanged", s)?;
-        let c = s.counts_n("solver.refined.counts", 6)?;
+        // Checkpoints written before merge_blocked existed hold five counts.
+        let key = "solver.refined.counts";
+        let c = match *s.counts(key)? {
+            [a, b, c, d, e] => [a, b, c, 0, d, e],
+            [a, b, c, d, e, f] => [a, b, c, d, e, f],
+            _ => {
+                s.counts_n(key, 6)?;
+                [0; 6]
+            }
+        };
         let m = s.reals_n("solver.refined.mass", 2)?;
         self.refined = Ledger {
             splits: c[0],
