@@ -190,15 +190,13 @@ fn poiseuille_with_finer_levels_at_the_walls_stays_within_two_percent() {
 #[test]
 fn a_towing_tank_with_a_refined_ring_accounts_for_every_particle() {
     use sph_boundary::{BODY, WALL_VOLUME};
-    let mut case: Case = common::case("cylinder_re20_2d.ron");
-    let sets = [
-        sph_cases::overrides::parse_assignment("dp=0.016666666666666666").unwrap(),
-        sph_cases::overrides::parse_assignment(
-            "refinement=Some((pattern: Square, regions: [Band(body: 0, width: 0.1, level: 1)]))",
-        )
-        .unwrap(),
-    ];
-    case = sph_cases::overrides::apply(&case, &sets).unwrap();
+    let case = common::case_with(
+        "cylinder_re20_2d.ron",
+        &[
+            ("dp", "0.016666666666666666"),
+            ("refinement", "Some((pattern: Square, regions: [Band(body: 0, width: 0.1, level: 1)]))"),
+        ],
+    );
     let (dp, h0, width, radius) = (case.dp, case.h(), 0.1, 0.05);
     let centre = Vector::<2>::new(1.5, 1.0);
     let distance = |x: &Vector<2>| (x - centre).norm() - radius;
@@ -307,19 +305,13 @@ fn a_towing_tank_with_a_refined_ring_accounts_for_every_particle() {
 #[test]
 fn a_band_around_a_3d_box_refines_the_water_beside_it() {
     use sph_boundary::BODY;
-    let mut case: Case = common::case("still_water_3d.ron");
-    let sets = [
-        sph_cases::overrides::parse_assignment(
-            "geometry.bodies=[Box(min: [0.04, 0.04, 0.0], max: [0.06, 0.06, 0.08])]",
-        )
-        .unwrap(),
-        sph_cases::overrides::parse_assignment(
-            "refinement=Some((pattern: Icosahedron, regions: [Band(body: 0, width: 0.03, level: 1)]))",
-        )
-        .unwrap(),
-    ];
-    case = sph_cases::overrides::apply(&case, &sets).unwrap();
-    case.validate().unwrap();
+    let case = common::case_with(
+        "still_water_3d.ron",
+        &[
+            ("geometry.bodies", "[Box(min: [0.04, 0.04, 0.0], max: [0.06, 0.06, 0.08])]"),
+            ("refinement", "Some((pattern: Icosahedron, regions: [Band(body: 0, width: 0.03, level: 1)]))"),
+        ],
+    );
     let (dp, width) = (case.dp, 0.03);
     let s = dp / 13f64.cbrt();
     let (lo, hi) = (Vector::<3>::new(0.04, 0.04, 0.0), Vector::<3>::new(0.06, 0.06, 0.08));
@@ -425,17 +417,16 @@ fn a_band_around_a_3d_box_refines_the_water_beside_it() {
 #[test]
 #[ignore]
 fn the_cylinder_with_a_refined_ring_has_the_drag_of_the_fine_run() {
-    let with = |sets: &[&str]| {
-        let case: Case = common::case("cylinder_re20_2d.ron");
-        let sets: Vec<_> = sets.iter().map(|s| sph_cases::overrides::parse_assignment(s).unwrap()).collect();
-        sph_cases::overrides::apply(&case, &sets).unwrap()
-    };
-    let ring = with(&[
-        "dp=0.016666666666666666",
-        "end_time=3.0",
-        "refinement=Some((pattern: Square, regions: [Band(body: 0, width: 0.1, level: 1)]))",
-    ]);
-    let fine = with(&["dp=0.008333333333333333", "end_time=3.0"]);
+    let ring = common::case_with(
+        "cylinder_re20_2d.ron",
+        &[
+            ("dp", "0.016666666666666666"),
+            ("end_time", "3.0"),
+            ("refinement", "Some((pattern: Square, regions: [Band(body: 0, width: 0.1, level: 1)]))"),
+        ],
+    );
+    let fine =
+        common::case_with("cylinder_re20_2d.ron", &[("dp", "0.008333333333333333"), ("end_time", "3.0")]);
     let r = sph_cases::towing::run_drag(&ring, 1.0).expect("the refined cylinder runs");
     let f = sph_cases::towing::run_drag(&fine, 1.0).expect("the fine cylinder runs");
     eprintln!("C_d over 2-3 s: ring {:.4}, uniform at the ring's spacing {:.4}", r.cd, f.cd);

@@ -20,10 +20,7 @@ use sph_cases::CaseError;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-fn case_with(name: &str, sets: &[(&str, &str)]) -> Case {
-    let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
-    Case::from_file_with(&common::root().join("cases").join(name), &sets).expect("case parses")
-}
+use common::case_with;
 
 fn dam_break() -> Case {
     case_with("dam_break_2d.ron", &[("dp", "0.005"), ("end_time", "0.1")])

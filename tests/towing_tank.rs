@@ -6,10 +6,7 @@ mod common;
 use sph_cases::case::Case;
 use sph_cases::towing;
 
-fn case_with(name: &str, sets: &[(&str, &str)]) -> Case {
-    let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
-    Case::from_file_with(&common::root().join("cases").join(name), &sets).expect("case parses")
-}
+use common::case_with;
 
 /// U = 0.8 m/s over 0.5 m in a 4 m tank, at dp = 0.05 m (10 particles over the depth), for
 /// five flow-through times after 2 s of start-up, with Fourtakas density diffusion. The mean

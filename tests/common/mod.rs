@@ -15,6 +15,12 @@ pub fn case(name: &str) -> Case {
     Case::from_file(&root().join("cases").join(name)).expect("case file parses")
 }
 
+/// A case file of `cases/` with overrides (FIELD, VALUE), as `--set` gives them, validated.
+pub fn case_with(name: &str, sets: &[(&str, &str)]) -> Case {
+    let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+    Case::from_file_with(&root().join("cases").join(name), &sets).expect("case parses")
+}
+
 /// A fresh, empty output folder for one test.
 pub fn out_dir(test: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("naval-sph-test-{}-{test}", std::process::id()));

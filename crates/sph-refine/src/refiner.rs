@@ -309,6 +309,9 @@ impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
         groups: Vec<Vec<usize>>,
         ledger: &mut Ledger,
     ) -> Result<Vec<Vec<usize>>, RefineError> {
+        if groups.is_empty() {
+            return Ok(groups);
+        }
         let lv = self.level_handle()?;
         let (x, m, kind) = (particles.positions(), particles.masses(), particles.kinds());
         let others: Vec<usize> = (0..particles.len()).filter(|&i| kind[i] != ParticleKind::Buffer).collect();

@@ -315,12 +315,11 @@ impl<const D: usize> Solver<D> {
         self.exchanged = Exchange::restore_state("solver.exchanged", s)?;
         // Checkpoints written before merge_blocked existed hold five counts.
         let key = "solver.refined.counts";
-        let c = match *s.counts(key)? {
+        let c: [u64; 6] = match *s.counts(key)? {
             [a, b, c, d, e] => [a, b, c, 0, d, e],
-            [a, b, c, d, e, f] => [a, b, c, d, e, f],
             _ => {
-                s.counts_n(key, 6)?;
-                [0; 6]
+                let v = s.counts_n(key, 6)?;
+                std::array::from_fn(|k| v[k])
             }
         };
         let m = s.reals_n("solver.refined.mass", 2)?;

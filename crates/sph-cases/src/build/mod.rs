@@ -190,8 +190,7 @@ fn box_corners<const D: usize>(case: &Case) -> Vec<(usize, Vector<D>, Vector<D>)
 /// The wall particles of the bodies, each with its mirror vector, its body value b + 1, its
 /// spacing and its volume: the layers of the 2D outlines `shapes`, or of the 3D `boxes`. A
 /// body in a refined region has the region's spacing ([`refine::body_wall_spacings`]) and as
-/// many more layers as keep the wall as thick as at dp, so coarse fluid that reaches it still
-/// finds a full support of wall behind the surface.
+/// many more layers as keep the wall as thick as at dp ([`refine::body_wall_layers`]).
 fn body_walls<const D: usize>(
     case: &Case,
     shapes: &[Box<dyn Shape2>],
@@ -199,7 +198,6 @@ fn body_walls<const D: usize>(
 ) -> Vec<(Vector<D>, Vector<D>, Real, Real, Real)> {
     let geo = &case.geometry;
     let spacings = refine::body_wall_spacings(case);
-    let layers_at = |s: Real| (case.wall_layers() as Real * case.dp / s - 1e-9).ceil() as usize;
     let mut walls = Vec::new();
     if D == 3 {
         let (tmin, mut top) = (to_vector::<D>(&geo.tank_min), to_vector::<D>(&geo.tank_max));
@@ -210,7 +208,7 @@ fn body_walls<const D: usize>(
         for (b, lo, hi) in boxes {
             let s = spacings[*b];
             if s == case.dp {
-                for (x, m) in box_body(lo, hi, &tmin, &top, s, layers_at(s)) {
+                for (x, m) in box_body(lo, hi, &tmin, &top, s, refine::body_wall_layers(case, s)) {
                     walls.push((x, m, (b + 1) as Real, s, s.powi(D as i32)));
                 }
                 continue;
@@ -225,7 +223,14 @@ fn body_walls<const D: usize>(
             });
             let to_frame = |x: &Vector<D>| Vector::<D>::from_fn(|k, _| lo[k] + (x[k] - lo[k]) / ratio[k]);
             let volume = s.powi(D as i32) * ratio.iter().product::<Real>();
-            for (x, m) in box_body(lo, &to_frame(hi), &to_frame(&tmin), &to_frame(&top), s, layers_at(s)) {
+            for (x, m) in box_body(
+                lo,
+                &to_frame(hi),
+                &to_frame(&tmin),
+                &to_frame(&top),
+                s,
+                refine::body_wall_layers(case, s),
+            ) {
                 let back = Vector::<D>::from_fn(|k, _| lo[k] + (x[k] - lo[k]) * ratio[k]);
                 walls.push((back, m.component_mul(&ratio), (b + 1) as Real, s, volume));
             }
@@ -234,7 +239,7 @@ fn body_walls<const D: usize>(
     if D == 2 {
         for (b, shape) in shapes.iter().enumerate() {
             let s = spacings[b];
-            for (x, m) in body_particles(&**shape, s, layers_at(s)) {
+            for (x, m) in body_particles(&**shape, s, refine::body_wall_layers(case, s)) {
                 walls.push((
                     Vector::<D>::from_fn(|k, _| x[k]),
                     Vector::<D>::from_fn(|k, _| m[k]),

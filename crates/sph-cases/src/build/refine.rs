@@ -167,6 +167,13 @@ pub fn level_ratio(case: &Case) -> Real {
     case.refinement.as_ref().map_or(1.0, |r| pattern(r.pattern).level_ratio())
 }
 
+/// The layers of a body's walls at spacing `s`: as many as keep the wall as thick as the
+/// case's layers of dp, so coarse fluid that reaches a refined body still has a full support
+/// of wall behind its surface.
+pub fn body_wall_layers(case: &Case, s: Real) -> usize {
+    (case.wall_layers() as Real * case.dp / s - 1e-9).ceil() as usize
+}
+
 /// The particle spacing of each body's walls, m: dp over the level ratio to the power of its
 /// wall level ([`body_wall_levels`]).
 pub fn body_wall_spacings(case: &Case) -> Vec<Real> {

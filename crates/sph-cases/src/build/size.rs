@@ -65,10 +65,10 @@ pub fn count<const D: usize>(case: &Case) -> Result<ParticleCount, CaseError> {
         .ok_or_else(|| too_many("the tank walls"))? as u64;
     // Bodies in refined regions have walls at the region's spacing, as thick as at dp.
     let spacings = super::refine::body_wall_spacings(case);
-    let layers_at = |s: Real| (layers as Real * dp / s - 1e-9).ceil() as usize;
     if D == 2 {
         for (shape, &s) in case.body_shapes()?.iter().zip(&spacings) {
-            let n = body_particle_estimate(&**shape, s, layers_at(s)).ok_or_else(|| too_many("a body"))?;
+            let n = body_particle_estimate(&**shape, s, super::refine::body_wall_layers(case, s))
+                .ok_or_else(|| too_many("a body"))?;
             walls = walls.saturating_add(n);
         }
     }
