@@ -83,15 +83,18 @@ impl<const D: usize> Kernel<D> for CubicSpline {
     fn gradient_factor_inv(&self, r: Real, inv_h: Real) -> Real {
         let sigma = const { Self::sigma(D) };
         let q = r * inv_h;
-        // f'(q) / q; on the inner piece the division cancels exactly.
-        let df_over_q = if q < 1.0 {
-            2.25 * q - 3.0
-        } else if q < 2.0 {
-            let t = 2.0 - q;
-            -0.75 * t * t / q
-        } else {
-            return 0.0;
-        };
+        // f'(q) / q; on the inner piece the division cancels exactly. Both pieces are
+        // evaluated and blended by a 0/1 weight, the outer one clamped to zero at q >= 2,
+        // instead of branching: hot loops call this for candidates outside the support too,
+        // and the branches were unpredictable (a select is turned back into a branch around
+        // the division by the compiler). The outer piece divides by max(q, 1) so it is finite
+        // where it is weighted by zero; the inner piece is never zero, so the blend returns
+        // each piece exactly.
+        let t = (2.0 - q).max(0.0);
+        let outer = -0.75 * t * t / q.max(1.0);
+        let inner = 2.25 * q - 3.0;
+        let a = if q < 1.0 { 1.0 } else { 0.0 };
+        let df_over_q = inner * a + outer * (1.0 - a);
         sigma * inv_h.powi(D as i32 + 2) * df_over_q
     }
 

@@ -11,26 +11,47 @@ use sph_core::{ParticleKind, Periodicity, Real, Vector};
 use sph_kernels::Kernel;
 use sph_neighbours::VerletList;
 
-/// Per-particle factors shared by all pairs of a particle, packed for locality.
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Aux {
+/// What a pair sum reads of one particle, packed in one record so that a neighbour costs one
+/// bounds check and two cache lines instead of seven arrays; rebuilt at every evaluation, after
+/// the boundary model has set its wall particles' state.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Packed<const D: usize> {
+    /// Position, m.
+    pub(crate) x: Vector<D>,
+    /// Smoothing length, m.
+    pub(crate) h: Real,
+    /// Velocity, m/s (for a wall particle, the one its boundary model gives it).
+    pub(crate) v: Vector<D>,
+    /// Density, kg/m^3.
+    pub(crate) rho: Real,
+    /// Mass, kg.
+    pub(crate) m: Real,
     /// p / rho^2, m^5/(kg s^2).
     pub(crate) p_rho2: Real,
     /// m / rho, m^D.
     pub(crate) vol: Real,
     /// Sound speed, m/s.
     pub(crate) c: Real,
+    /// 1 / c, s/m (the Fourtakas term's hydrostatic reference divides by c_i c_j per pair).
+    pub(crate) inv_c: Real,
+    /// Whether the particle is a wall particle ([`ParticleKind::Boundary`]).
+    pub(crate) wall: bool,
+}
+
+impl<const D: usize> Default for Packed<D> {
+    fn default() -> Self {
+        let z = Vector::<D>::zeros();
+        Self { x: z, h: 0.0, v: z, rho: 0.0, m: 0.0, p_rho2: 0.0, vol: 0.0, c: 0.0, inv_c: 0.0, wall: false }
+    }
 }
 
 /// Everything the gather reads, borrowed once per evaluation.
 pub(crate) struct GatherContext<'a, const D: usize, K, V, Dd> {
     pub(crate) pos: &'a [Vector<D>],
-    pub(crate) vel: &'a [Vector<D>],
-    pub(crate) rho: &'a [Real],
     pub(crate) mass: &'a [Real],
-    pub(crate) hs: &'a [Real],
     pub(crate) kind: &'a [ParticleKind],
-    pub(crate) aux: &'a [Aux],
+    /// The per-particle records of the pair sums, one per particle.
+    pub(crate) nb: &'a [Packed<D>],
     pub(crate) list: &'a VerletList<D>,
     pub(crate) kernel: K,
     pub(crate) visc: V,
@@ -47,34 +68,49 @@ pub(crate) struct GatherContext<'a, const D: usize, K, V, Dd> {
 }
 
 impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> GatherContext<'_, D, K, V, Dd> {
-    /// The pairs (j, r_ij, r^2, h_ij, 1/h_ij) of particle i inside their support
-    /// kappa h_ij, from its Verlet-list row (a superset). 1/h_i is reused when h_j = h_i, which
-    /// saves a division per pair at uniform resolution.
+    /// The pairs of particle i inside their support kappa h_ij, from its Verlet-list row (a
+    /// superset): `f(j, r_ij, r^2, h_ij, 1/h_ij)` for each. 1/h_i is reused when h_j = h_i,
+    /// which saves a division per pair at uniform resolution.
+    ///
+    /// The row is taken in chunks, each compacted first: every candidate's offset is written
+    /// to a small buffer and the write position advances by one only for a pair inside the
+    /// support, so no branch depends on it. Whether a candidate is inside is unpredictable (a
+    /// quarter of a 3D row is outside), and a branch on it in the pair loop threw away the
+    /// work of the pairs behind each misprediction. A plain loop calling `f`, not an iterator
+    /// adaptor: the adaptor's closure was compiled out of line and returned each candidate
+    /// through memory.
     #[inline(always)]
-    pub(crate) fn pairs(&self, i: usize) -> impl Iterator<Item = (usize, Vector<D>, Real, Real, Real)> + '_ {
-        let (xi, hi) = (self.pos[i], self.hs[i]);
+    pub(crate) fn for_each_pair(&self, i: usize, mut f: impl FnMut(usize, Vector<D>, Real, Real, Real)) {
+        const CHUNK: usize = 64;
+        let (xi, hi) = (self.nb[i].x, self.nb[i].h);
         let inv_hi = 1.0 / hi;
         let kappa2 = K::SUPPORT * K::SUPPORT;
-        self.list.neighbours(i).iter().filter_map(move |&j| {
-            let j = j as usize;
-            if !self.walls_in_sums && self.kind[j] == ParticleKind::Boundary {
-                return None;
+        let mut js = [0u32; CHUNK];
+        let mut rs = [Vector::<D>::zeros(); CHUNK];
+        let mut r2s = [0.0; CHUNK];
+        let mut hs = [0.0; CHUNK];
+        let mut inv_hs = [0.0; CHUNK];
+        for chunk in self.list.neighbours(i).chunks(CHUNK) {
+            let mut n = 0;
+            for &j in chunk {
+                let pj = &self.nb[j as usize];
+                let r_ij = if self.periodic { self.periodicity.minimum_image(xi - pj.x) } else { xi - pj.x };
+                let r2 = r_ij.norm_squared();
+                let hj = pj.h;
+                let (h, inv_h) = if hj == hi {
+                    (hi, inv_hi)
+                } else {
+                    let h = 0.5 * (hi + hj);
+                    (h, 1.0 / h)
+                };
+                let keep = r2 < kappa2 * h * h && (self.walls_in_sums || !pj.wall);
+                (js[n], rs[n], r2s[n], hs[n], inv_hs[n]) = (j, r_ij, r2, h, inv_h);
+                n += usize::from(keep);
             }
-            let r_ij = if self.periodic {
-                self.periodicity.minimum_image(xi - self.pos[j])
-            } else {
-                xi - self.pos[j]
-            };
-            let r2 = r_ij.norm_squared();
-            let hj = self.hs[j];
-            let (h, inv_h) = if hj == hi {
-                (hi, inv_hi)
-            } else {
-                let h = 0.5 * (hi + hj);
-                (h, 1.0 / h)
-            };
-            (r2 < kappa2 * h * h).then_some((j, r_ij, r2, h, inv_h))
-        })
+            for k in 0..n {
+                f(js[k] as usize, rs[k], r2s[k], hs[k], inv_hs[k]);
+            }
+        }
     }
 
     /// The pair (i, j) seen from particle i, and the pressure acceleration of i due to j.
@@ -88,24 +124,20 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
         h: Real,
         inv_h: Real,
     ) -> (Pair<D>, Vector<D>) {
-        let (rhoi, ai) = (self.rho[i], self.aux[i]);
+        let (ai, aj) = (&self.nb[i], &self.nb[j]);
+        let (rhoi, m_j) = (ai.rho, aj.m);
         let r = r2.sqrt();
         let fw = self.kernel.gradient_factor_inv(r, inv_h);
         let grad_w = r_ij * fw;
-        let v_ij = self.vel[i] - self.vel[j];
+        let v_ij = ai.v - aj.v;
         let vr = v_ij.dot(&r_ij);
-        let (m_j, aj) = (self.mass[j], self.aux[j]);
         // Walls that mirror the fluid pressure (mDBC, Adami) feel no tension: against their
         // particles a negative fluid pressure counts as zero, so a film at p < 0 is not
         // pulled into the wall (they leaked through it otherwise).
-        let p_rho2_i = if !self.walls_feel_tension && self.kind[j] == ParticleKind::Boundary {
-            ai.p_rho2.max(0.0)
-        } else {
-            ai.p_rho2
-        };
+        let p_rho2_i = if !self.walls_feel_tension && aj.wall { ai.p_rho2.max(0.0) } else { ai.p_rho2 };
         let acc = -grad_w * (m_j * (p_rho2_i + aj.p_rho2));
         // Both pair reciprocals from one division.
-        let (r2_eta2, rho_sum) = (r2 + 0.01 * h * h, rhoi + self.rho[j]);
+        let (r2_eta2, rho_sum) = (r2 + 0.01 * h * h, rhoi + aj.rho);
         let inv_both = 1.0 / (r2_eta2 * rho_sum);
         let (inv_r2_eta2, inv_rho_sum) = (inv_both * rho_sum, inv_both * r2_eta2);
         let pair = Pair {
@@ -120,11 +152,13 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
             inv_rho_sum,
             mu: h * vr * inv_r2_eta2,
             rho_i: rhoi,
-            rho_j: self.rho[j],
+            rho_j: aj.rho,
             m_j,
             vol_j: aj.vol,
             c_i: ai.c,
             c_j: aj.c,
+            inv_c_i: ai.inv_c,
+            inv_c_j: aj.inv_c,
         };
         (pair, acc)
     }
@@ -133,14 +167,14 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
     /// Buffer particles of open boundaries are fluid neighbours like any other.
     #[inline(always)]
     pub(crate) fn fluid_rates(&self, i: usize) -> (Real, Vector<D>, Vector<D>, Real) {
-        let vi = self.vel[i];
+        let vi = self.nb[i].v;
         let mut drho = 0.0;
         let mut acc = Vector::<D>::zeros();
         let mut xs = Vector::<D>::zeros();
         let mut mu_max: Real = 0.0;
-        for (j, r_ij, r2, h, inv_h) in self.pairs(i) {
+        self.for_each_pair(i, |j, r_ij, r2, h, inv_h| {
             let (pair, acc_p) = self.pair_terms(i, j, r_ij, r2, h, inv_h);
-            let wall = self.kind[j] == ParticleKind::Boundary;
+            let wall = self.nb[j].wall;
             // Walls are at rest. The velocity a boundary model gives its wall particles is
             // what the viscous term sees (the mirror image of the fluid's, for no-slip); the
             // continuity equation needs the wall's own velocity, zero. With the mirrored one a
@@ -159,7 +193,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
                     xs -= pair.v_ij * (2.0 * pair.m_j * w * pair.inv_rho_sum);
                 }
             }
-        }
+        });
         (drho, acc + self.gravity, xs * self.eps, mu_max)
     }
 
@@ -167,12 +201,13 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
     /// walls are always in the sums, so the filter of [`Self::pairs`] keeps every neighbour).
     #[inline(always)]
     pub(crate) fn wall_rate(&self, i: usize) -> Real {
-        let vi = self.vel[i];
+        let vi = self.nb[i].v;
         let mut drho = 0.0;
-        for (j, r_ij, r2, _, inv_h) in self.pairs(i) {
+        self.for_each_pair(i, |j, r_ij, r2, _, inv_h| {
+            let pj = &self.nb[j];
             let fw = self.kernel.gradient_factor_inv(r2.sqrt(), inv_h);
-            drho += self.mass[j] * fw * (vi - self.vel[j]).dot(&r_ij);
-        }
+            drho += pj.m * fw * (vi - pj.v).dot(&r_ij);
+        });
         drho
     }
 }

@@ -52,16 +52,16 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
     #[inline(always)]
     pub(crate) fn force_on_wall(&self, b: usize) -> [Vector<D>; 3] {
         let [mut f, mut fp, mut fv] = [Vector::<D>::zeros(); 3];
-        for (i, r_bi, r2, h, inv_h) in self.pairs(b) {
+        self.for_each_pair(b, |i, r_bi, r2, h, inv_h| {
             if self.kind[i] == ParticleKind::Boundary {
-                continue;
+                return;
             }
             let (pair, acc_p) = self.pair_terms(i, b, -r_bi, r2, h, inv_h);
             let acc_v = self.visc.acceleration(&pair);
             f -= (acc_p + acc_v) * self.mass[i];
             fp -= acc_p * self.mass[i];
             fv -= acc_v * self.mass[i];
-        }
+        });
         [f, fp, fv]
     }
 }

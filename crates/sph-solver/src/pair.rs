@@ -38,4 +38,8 @@ pub struct Pair<const D: usize> {
     pub c_i: Real,
     /// Sound speed at j, m/s.
     pub c_j: Real,
+    /// 1 / c_i, s/m.
+    pub inv_c_i: Real,
+    /// 1 / c_j, s/m.
+    pub inv_c_j: Real,
 }

@@ -63,7 +63,9 @@ impl<const D: usize> Fourtakas2019<D> {
     #[inline(always)]
     pub fn hydrostatic(&self, p: &Pair<D>) -> Real {
         match self.reference {
-            HydrostaticReference::Local => self.local_difference(&p.r_ij, p.rho_i, p.rho_j, p.c_i, p.c_j),
+            HydrostaticReference::Local => {
+                self.local_difference_inv(&p.r_ij, p.rho_i, p.rho_j, p.inv_c_i, p.inv_c_j)
+            }
             HydrostaticReference::Surface => self.surface_difference(&p.r_ij),
         }
     }
@@ -72,7 +74,22 @@ impl<const D: usize> Fourtakas2019<D> {
     /// densities (kg/m^3) and sound speeds (m/s) of the two particles.
     #[inline(always)]
     pub fn local_difference(&self, r_ij: &Vector<D>, rho_i: Real, rho_j: Real, c_i: Real, c_j: Real) -> Real {
-        -self.g.dot(r_ij) * 0.5 * (rho_i + rho_j) / (c_i * c_j)
+        self.local_difference_inv(r_ij, rho_i, rho_j, 1.0 / c_i, 1.0 / c_j)
+    }
+
+    /// [`Self::local_difference`] from the inverse sound speeds 1/c_i, 1/c_j (s/m), which the
+    /// gather computes once per particle: no division per pair (it was 8% of the 3D dam
+    /// break's time).
+    #[inline(always)]
+    pub fn local_difference_inv(
+        &self,
+        r_ij: &Vector<D>,
+        rho_i: Real,
+        rho_j: Real,
+        inv_c_i: Real,
+        inv_c_j: Real,
+    ) -> Real {
+        -self.g.dot(r_ij) * 0.5 * (rho_i + rho_j) * (inv_c_i * inv_c_j)
     }
 
     /// The paper's rho^H_ij = rho0 [(1 + rho0 g z_ij / B)^(1/gamma) - 1], kg/m^3, for pair
