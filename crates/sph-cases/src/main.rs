@@ -425,8 +425,15 @@ fn run(case: PathBuf, sets: Vec<String>, args: RunArgs) -> Result<(), String> {
 /// metric and the throughput (the last line).
 fn print_report(r: &sph_cases::run::RunReport) {
     say!("{}", r.description);
+    // Bodies inside a refined region have walls at their own spacing and more layers.
+    let refined: String = r
+        .info
+        .refined_body_walls
+        .iter()
+        .map(|(b, layers, s)| format!("; body {b}: {layers} layers of {s:.4e} m"))
+        .collect();
     say!(
-        "particles: {} fluid + {} wall ({} layers), h = {:.4e} m, c0 = {:.3} m/s, equivalent viscosity {:.3e} m^2/s",
+        "particles: {} fluid + {} wall ({} layers{refined}), h = {:.4e} m, c0 = {:.3} m/s, equivalent viscosity {:.3e} m^2/s",
         r.info.fluid, r.info.boundary, r.info.wall_layers, r.info.h, r.info.c0, r.info.nu_equivalent
     );
     say!("steps: {}, simulated {:.4} s in {:.2} s wall-clock", r.steps, r.time, r.wall_seconds);

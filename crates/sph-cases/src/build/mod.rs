@@ -37,8 +37,11 @@ pub struct BuildInfo {
     pub fluid: usize,
     /// Wall particles.
     pub boundary: usize,
-    /// Wall layers used.
+    /// Wall layers of the tank walls (and of every body at the case's dp), at spacing dp.
     pub wall_layers: usize,
+    /// For each body whose walls a refined region holds: its index, its wall layers and their
+    /// spacing (m), finer than dp, with as many layers as keep the wall as thick.
+    pub refined_body_walls: Vec<(usize, usize, Real)>,
     /// Smoothing length, m.
     pub h: Real,
     /// Speed of sound, m/s.
@@ -323,6 +326,12 @@ pub fn solver<const D: usize>(case: &Case) -> Result<(Solver<D>, BuildInfo), Cas
         fluid: solver.particles().count(ParticleKind::Fluid),
         boundary: solver.particles().count(ParticleKind::Boundary),
         wall_layers: case.wall_layers(),
+        refined_body_walls: refine::body_wall_spacings(case)
+            .into_iter()
+            .enumerate()
+            .filter(|&(_, s)| s < case.dp)
+            .map(|(b, s)| (b, refine::body_wall_layers(case, s), s))
+            .collect(),
         h: case.h(),
         c0,
         nu_equivalent,
