@@ -11,21 +11,9 @@ use sph_core::{ParticleKind, Periodicity, Real, Vector};
 use sph_kernels::Kernel;
 use sph_neighbours::VerletList;
 
-/// What a pair sum reads of one particle, packed in one record so that a neighbour costs one
-/// bounds check and two cache lines instead of seven arrays; rebuilt at every evaluation, after
-/// the boundary model has set its wall particles' state.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Packed<const D: usize> {
-    /// Position, m.
-    pub(crate) x: Vector<D>,
-    /// Smoothing length, m.
-    pub(crate) h: Real,
-    /// Velocity, m/s (for a wall particle, the one its boundary model gives it).
-    pub(crate) v: Vector<D>,
-    /// Density, kg/m^3.
-    pub(crate) rho: Real,
-    /// Mass, kg.
-    pub(crate) m: Real,
+/// Per-particle factors shared by all pairs of a particle, packed for locality.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Aux {
     /// p / rho^2, m^5/(kg s^2).
     pub(crate) p_rho2: Real,
     /// m / rho, m^D.
@@ -34,24 +22,17 @@ pub(crate) struct Packed<const D: usize> {
     pub(crate) c: Real,
     /// 1 / c, s/m (the Fourtakas term's hydrostatic reference divides by c_i c_j per pair).
     pub(crate) inv_c: Real,
-    /// Whether the particle is a wall particle ([`ParticleKind::Boundary`]).
-    pub(crate) wall: bool,
-}
-
-impl<const D: usize> Default for Packed<D> {
-    fn default() -> Self {
-        let z = Vector::<D>::zeros();
-        Self { x: z, h: 0.0, v: z, rho: 0.0, m: 0.0, p_rho2: 0.0, vol: 0.0, c: 0.0, inv_c: 0.0, wall: false }
-    }
 }
 
 /// Everything the gather reads, borrowed once per evaluation.
 pub(crate) struct GatherContext<'a, const D: usize, K, V, Dd> {
     pub(crate) pos: &'a [Vector<D>],
+    pub(crate) vel: &'a [Vector<D>],
+    pub(crate) rho: &'a [Real],
+    pub(crate) hs: &'a [Real],
     pub(crate) mass: &'a [Real],
     pub(crate) kind: &'a [ParticleKind],
-    /// The per-particle records of the pair sums, one per particle.
-    pub(crate) nb: &'a [Packed<D>],
+    pub(crate) aux: &'a [Aux],
     pub(crate) list: &'a VerletList<D>,
     pub(crate) kernel: K,
     pub(crate) visc: V,
@@ -82,7 +63,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
     #[inline(always)]
     pub(crate) fn for_each_pair(&self, i: usize, mut f: impl FnMut(usize, Vector<D>, Real, Real, Real)) {
         const CHUNK: usize = 64;
-        let (xi, hi) = (self.nb[i].x, self.nb[i].h);
+        let (xi, hi) = (self.pos[i], self.hs[i]);
         let inv_hi = 1.0 / hi;
         let kappa2 = K::SUPPORT * K::SUPPORT;
         let mut js = [0u32; CHUNK];
@@ -93,17 +74,19 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
         for chunk in self.list.neighbours(i).chunks(CHUNK) {
             let mut n = 0;
             for &j in chunk {
-                let pj = &self.nb[j as usize];
-                let r_ij = if self.periodic { self.periodicity.minimum_image(xi - pj.x) } else { xi - pj.x };
+                let ju = j as usize;
+                let xj = self.pos[ju];
+                let r_ij = if self.periodic { self.periodicity.minimum_image(xi - xj) } else { xi - xj };
                 let r2 = r_ij.norm_squared();
-                let hj = pj.h;
+                let hj = self.hs[ju];
                 let (h, inv_h) = if hj == hi {
                     (hi, inv_hi)
                 } else {
                     let h = 0.5 * (hi + hj);
                     (h, 1.0 / h)
                 };
-                let keep = r2 < kappa2 * h * h && (self.walls_in_sums || !pj.wall);
+                let keep =
+                    r2 < kappa2 * h * h && (self.walls_in_sums || self.kind[ju] != ParticleKind::Boundary);
                 (js[n], rs[n], r2s[n], hs[n], inv_hs[n]) = (j, r_ij, r2, h, inv_h);
                 n += usize::from(keep);
             }
@@ -124,20 +107,24 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
         h: Real,
         inv_h: Real,
     ) -> (Pair<D>, Vector<D>) {
-        let (ai, aj) = (&self.nb[i], &self.nb[j]);
-        let (rhoi, m_j) = (ai.rho, aj.m);
+        let (ai, aj) = (&self.aux[i], &self.aux[j]);
+        let (rhoi, m_j) = (self.rho[i], self.mass[j]);
         let r = r2.sqrt();
         let fw = self.kernel.gradient_factor_inv(r, inv_h);
         let grad_w = r_ij * fw;
-        let v_ij = ai.v - aj.v;
+        let v_ij = self.vel[i] - self.vel[j];
         let vr = v_ij.dot(&r_ij);
         // Walls that mirror the fluid pressure (mDBC, Adami) feel no tension: against their
         // particles a negative fluid pressure counts as zero, so a film at p < 0 is not
         // pulled into the wall (they leaked through it otherwise).
-        let p_rho2_i = if !self.walls_feel_tension && aj.wall { ai.p_rho2.max(0.0) } else { ai.p_rho2 };
+        let p_rho2_i = if !self.walls_feel_tension && self.kind[j] == ParticleKind::Boundary {
+            ai.p_rho2.max(0.0)
+        } else {
+            ai.p_rho2
+        };
         let acc = -grad_w * (m_j * (p_rho2_i + aj.p_rho2));
         // Both pair reciprocals from one division.
-        let (r2_eta2, rho_sum) = (r2 + 0.01 * h * h, rhoi + aj.rho);
+        let (r2_eta2, rho_sum) = (r2 + 0.01 * h * h, rhoi + self.rho[j]);
         let inv_both = 1.0 / (r2_eta2 * rho_sum);
         let (inv_r2_eta2, inv_rho_sum) = (inv_both * rho_sum, inv_both * r2_eta2);
         let pair = Pair {
@@ -152,7 +139,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
             inv_rho_sum,
             mu: h * vr * inv_r2_eta2,
             rho_i: rhoi,
-            rho_j: aj.rho,
+            rho_j: self.rho[j],
             m_j,
             vol_j: aj.vol,
             c_i: ai.c,
@@ -167,14 +154,14 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
     /// Buffer particles of open boundaries are fluid neighbours like any other.
     #[inline(always)]
     pub(crate) fn fluid_rates(&self, i: usize) -> (Real, Vector<D>, Vector<D>, Real) {
-        let vi = self.nb[i].v;
+        let vi = self.vel[i];
         let mut drho = 0.0;
         let mut acc = Vector::<D>::zeros();
         let mut xs = Vector::<D>::zeros();
         let mut mu_max: Real = 0.0;
         self.for_each_pair(i, |j, r_ij, r2, h, inv_h| {
             let (pair, acc_p) = self.pair_terms(i, j, r_ij, r2, h, inv_h);
-            let wall = self.nb[j].wall;
+            let wall = self.kind[j] == ParticleKind::Boundary;
             // Walls are at rest. The velocity a boundary model gives its wall particles is
             // what the viscous term sees (the mirror image of the fluid's, for no-slip); the
             // continuity equation needs the wall's own velocity, zero. With the mirrored one a
@@ -201,12 +188,11 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
     /// walls are always in the sums, so the filter of [`Self::pairs`] keeps every neighbour).
     #[inline(always)]
     pub(crate) fn wall_rate(&self, i: usize) -> Real {
-        let vi = self.nb[i].v;
+        let vi = self.vel[i];
         let mut drho = 0.0;
         self.for_each_pair(i, |j, r_ij, r2, _, inv_h| {
-            let pj = &self.nb[j];
             let fw = self.kernel.gradient_factor_inv(r2.sqrt(), inv_h);
-            drho += pj.m * fw * (vi - pj.v).dot(&r_ij);
+            drho += self.mass[j] * fw * (vi - self.vel[j]).dot(&r_ij);
         });
         drho
     }

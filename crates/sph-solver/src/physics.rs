@@ -14,7 +14,7 @@
 //! the positions, so results do not depend on the number of threads.
 
 use crate::diffusion::DensityDiffusion;
-use crate::gather::{GatherContext, Packed};
+use crate::gather::{Aux, GatherContext};
 use crate::loads::{BodyLoad, LoadSensor};
 use crate::rhs::{Derivatives, ForceModel, ModelNames};
 use crate::shifting::{ShiftContext, Shifting};
@@ -74,8 +74,7 @@ pub struct Wcsph<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffu
     search: VerletList<D>,
     sorter: CellList<D>,
     derivs: Derivatives<D>,
-    /// The per-particle records of the pair sums (see [`Packed`]).
-    packed: Vec<Packed<D>>,
+    aux: Vec<Aux>,
     dt_stable: Real,
     loads: LoadSensor<D>,
     shifting: Option<Box<dyn Shifting<D, K>>>,
@@ -118,7 +117,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
             search,
             sorter,
             derivs: Derivatives::default(),
-            packed: Vec::new(),
+            aux: Vec::new(),
             dt_stable: Real::INFINITY,
             loads: LoadSensor::default(),
             shifting: None,
@@ -196,28 +195,15 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
             .for_each(|(p, &rho)| *p = eos.pressure(rho));
     }
 
-    /// Per-particle records of the pair terms, after the boundary model set the walls.
+    /// Per-particle factors of the pair terms, after the boundary model set the walls.
     fn pair_factor_pass(&mut self, particles: &ParticleSet<D>) {
         let eos = &*self.eos;
         let (rho, pre, mass) = (particles.densities(), particles.pressures(), particles.masses());
-        let (pos, vel, hs, kind) =
-            (particles.positions(), particles.velocities(), particles.smoothing_lengths(), particles.kinds());
-        self.packed.resize(rho.len(), Packed::default());
-        self.packed.par_iter_mut().with_min_len(1024).enumerate().for_each(|(i, a)| {
+        self.aux.resize(rho.len(), Aux::default());
+        self.aux.par_iter_mut().with_min_len(1024).enumerate().for_each(|(i, a)| {
             let inv_rho = 1.0 / rho[i];
             let c = eos.sound_speed(rho[i]);
-            *a = Packed {
-                x: pos[i],
-                h: hs[i],
-                v: vel[i],
-                rho: rho[i],
-                m: mass[i],
-                p_rho2: pre[i] * inv_rho * inv_rho,
-                vol: mass[i] * inv_rho,
-                c,
-                inv_c: 1.0 / c,
-                wall: kind[i] == ParticleKind::Boundary,
-            };
+            *a = Aux { p_rho2: pre[i] * inv_rho * inv_rho, vol: mass[i] * inv_rho, c, inv_c: 1.0 / c };
         });
     }
 
@@ -225,9 +211,12 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
     fn context<'a>(&'a self, particles: &'a ParticleSet<D>) -> GatherContext<'a, D, K, V, Dd> {
         GatherContext {
             pos: particles.positions(),
+            vel: particles.velocities(),
+            rho: particles.densities(),
+            hs: particles.smoothing_lengths(),
             mass: particles.masses(),
             kind: particles.kinds(),
-            nb: &self.packed,
+            aux: &self.aux,
             list: &self.search,
             kernel: self.kernel,
             visc: self.viscosity,
@@ -276,7 +265,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
         let kind = particles.kinds();
         let hs = particles.smoothing_lengths();
         let d = &self.derivs;
-        let packed = &self.packed[..];
+        let aux = &self.aux[..];
         let visc = self.viscosity;
         let dt = (0..kind.len())
             .into_par_iter()
@@ -286,7 +275,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
                 let h = hs[i];
                 let a = d.accel[i].norm();
                 let dt_f = if a > 0.0 { (h / a).sqrt() } else { Real::INFINITY };
-                let dt_cv = h / (packed[i].c + d.mu_max[i]);
+                let dt_cv = h / (aux[i].c + d.mu_max[i]);
                 dt_f.min(dt_cv).min(visc.time_step_limit(h))
             })
             .reduce(|| Real::INFINITY, Real::min);
