@@ -84,12 +84,12 @@ impl<const D: usize> Kernel<D> for CubicSpline {
         let sigma = const { Self::sigma(D) };
         let q = r * inv_h;
         // f'(q) / q; on the inner piece the division cancels exactly. Both pieces are
-        // evaluated and blended by a 0/1 weight, the outer one clamped to zero at q >= 2,
-        // instead of branching: hot loops call this for candidates outside the support too,
-        // and the branches were unpredictable (a select is turned back into a branch around
-        // the division by the compiler). The outer piece divides by max(q, 1) so it is finite
-        // where it is weighted by zero; the inner piece is never zero, so the blend returns
-        // each piece exactly.
+        // evaluated and blended by a 0/1 weight instead of branching on q < 1, which is
+        // unpredictable in a pair loop (a select is turned back into a branch around the
+        // division by the compiler). The outer piece is clamped to zero at q >= 2 (the
+        // trait's zero outside the support, without a third branch) and divides by max(q, 1)
+        // so it is finite where it is weighted by zero; the inner piece is never zero, so the
+        // blend returns each piece exactly.
         let t = (2.0 - q).max(0.0);
         let outer = -0.75 * t * t / q.max(1.0);
         let inner = 2.25 * q - 3.0;

@@ -29,8 +29,8 @@ pub(crate) struct GatherContext<'a, const D: usize, K, V, Dd> {
     pub(crate) pos: &'a [Vector<D>],
     pub(crate) vel: &'a [Vector<D>],
     pub(crate) rho: &'a [Real],
-    pub(crate) hs: &'a [Real],
     pub(crate) mass: &'a [Real],
+    pub(crate) hs: &'a [Real],
     pub(crate) kind: &'a [ParticleKind],
     pub(crate) aux: &'a [Aux],
     pub(crate) list: &'a VerletList<D>,
@@ -69,7 +69,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
         let mut js = [0u32; CHUNK];
         let mut rs = [Vector::<D>::zeros(); CHUNK];
         let mut r2s = [0.0; CHUNK];
-        let mut hs = [0.0; CHUNK];
+        let mut h_ijs = [0.0; CHUNK];
         let mut inv_hs = [0.0; CHUNK];
         for chunk in self.list.neighbours(i).chunks(CHUNK) {
             let mut n = 0;
@@ -87,11 +87,11 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
                 };
                 let keep =
                     r2 < kappa2 * h * h && (self.walls_in_sums || self.kind[ju] != ParticleKind::Boundary);
-                (js[n], rs[n], r2s[n], hs[n], inv_hs[n]) = (j, r_ij, r2, h, inv_h);
+                (js[n], rs[n], r2s[n], h_ijs[n], inv_hs[n]) = (j, r_ij, r2, h, inv_h);
                 n += usize::from(keep);
             }
             for k in 0..n {
-                f(js[k] as usize, rs[k], r2s[k], hs[k], inv_hs[k]);
+                f(js[k] as usize, rs[k], r2s[k], h_ijs[k], inv_hs[k]);
             }
         }
     }
