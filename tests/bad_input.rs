@@ -187,6 +187,44 @@ fn bodies_are_checked() {
     let t = with3("Box(min: [0.04, 0.04, 0.0], max: [0.06, NaN, 0.08])");
     assert_names(&refused(&t), &["`geometry.bodies[0].max`", "NaN", "finite"]);
     Case::from_ron(&with3("Box(min: [0.04, 0.04, 0.0], max: [0.06, 0.06, 0.15])")).unwrap();
+    // Spheres and Wigley hulls are 3D bodies.
+    let t = with("Sphere(centre: [0.2, 0.1], radius: 0.02)");
+    assert_names(&refused(&t), &["`geometry.bodies[0]`", "Sphere", "3D only"]);
+    let t = with3("Sphere(centre: [0.05, 0.05, 0.03], radius: 0.015)");
+    assert_names(&refused(&t), &["`geometry.bodies[0].radius`", "0.015", "2 dp"]);
+    let t = with3("Sphere(centre: [0.05, 0.08, 0.03], radius: 0.025)");
+    assert_names(&refused(&t), &["`geometry.bodies[0].centre[1]`", "0.08", "inside the tank"]);
+    let t = with3("Sphere(centre: [0.05, 0.05], radius: 0.025)");
+    assert_names(&refused(&t), &["`geometry.bodies[0].centre`", "3 components"]);
+    Case::from_ron(&with3("Sphere(centre: [0.05, 0.05, 0.03], radius: 0.025)")).unwrap();
+    let hull = |length: &str, beam: &str, midship: &str| {
+        with3(&format!(
+            "Wigley(length: {length}, beam: {beam}, draft: 0.02, freeboard: 0.01, midship: {midship})"
+        ))
+    };
+    Case::from_ron(&hull("0.08", "0.02", "[0.05, 0.05, 0.05]")).unwrap();
+    // The half hull: its centre plane on the low side wall.
+    Case::from_ron(&hull("0.08", "0.02", "[0.05, 0.0, 0.05]")).unwrap();
+    assert_names(
+        &refused(&hull("0.08", "0.01", "[0.05, 0.05, 0.05]")),
+        &["`geometry.bodies[0].beam`", "0.01", "2 dp"],
+    );
+    assert_names(
+        &refused(&hull("0.12", "0.02", "[0.05, 0.05, 0.05]")),
+        &["`geometry.bodies[0].midship[0]`", "0.05", "bow and stern inside the tank"],
+    );
+    assert_names(
+        &refused(&hull("0.08", "0.02", "[0.05, 0.005, 0.05]")),
+        &["`geometry.bodies[0].midship[1]`", "0.005", "half hull"],
+    );
+    assert_names(
+        &refused(&hull("0.08", "0.02", "[0.05, 0.05, 0.025]")),
+        &["`geometry.bodies[0].midship[2]`", "0.025", "keel above the floor"],
+    );
+    assert_names(
+        &refused(&hull("0.08", "-0.02", "[0.05, 0.05, 0.05]")),
+        &["`geometry.bodies[0].beam`", "-0.02"],
+    );
 }
 
 fn current() -> String {

@@ -57,11 +57,11 @@ impl PressureBins {
     }
 
     /// Adds the pressure of every fluid particle of `p` to its bin.
-    pub fn add(&mut self, p: &sph_core::ParticleSet<2>) {
+    pub fn add<const D: usize>(&mut self, p: &sph_core::ParticleSet<D>) {
         let n = self.sum.len();
         for ((x, &k), &pr) in p.positions().iter().zip(p.kinds()).zip(p.pressures()) {
             if k == sph_core::ParticleKind::Fluid {
-                let b = ((x.y / (2.0 * self.dp)).floor() as usize).min(n - 1);
+                let b = ((x[D - 1] / (2.0 * self.dp)).floor() as usize).min(n - 1);
                 self.sum[b] += pr;
                 self.count[b] += 1;
             }
@@ -87,21 +87,21 @@ impl PressureBins {
     }
 }
 
-/// The height of the fluid's top: the largest fluid z plus dp/2.
-pub fn fluid_top(p: &sph_core::ParticleSet<2>, dp: f64) -> f64 {
+/// The height of the fluid's top: the largest fluid height (last axis) plus dp/2.
+pub fn fluid_top<const D: usize>(p: &sph_core::ParticleSet<D>, dp: f64) -> f64 {
     p.positions()
         .iter()
         .zip(p.kinds())
         .filter(|(_, &k)| k == sph_core::ParticleKind::Fluid)
-        .map(|(x, _)| x.y)
+        .map(|(x, _)| x[D - 1])
         .fold(f64::NEG_INFINITY, f64::max)
         + 0.5 * dp
 }
 
 /// Steps `solver` to `t_end` and, from `t_avg` on, adds every state to pressure bins over
 /// `depth` (bins of `dp`) and keeps the largest fluid speed, m/s.
-pub fn settle_and_average(
-    solver: &mut sph_solver::Solver<2>,
+pub fn settle_and_average<const D: usize>(
+    solver: &mut sph_solver::Solver<D>,
     depth: f64,
     dp: f64,
     t_end: f64,

@@ -8,7 +8,10 @@
 //!   layers behind the floor, side walls and lid of a rectangular tank, with mirror vectors);
 //! - [`Shape2`]: the outline of a 2D body, implemented by [`Circle`] and [`Naca4`];
 //! - [`body_particles`]: the wall particles of a body, in layers at depths (k + 1/2) dp;
-//! - [`polygon_signed_distance`] and [`polygon_area`] for closed polygons.
+//! - [`polygon_signed_distance`] and [`polygon_area`] for closed polygons;
+//! - [`Shape3`]: a closed 3D body, implemented by [`Sphere`], [`Cuboid`] and the analytic
+//!   [`Wigley`] hull; [`solid_particles`]: its wall layers on the fluid's lattice, with mirror
+//!   vectors.
 //!
 //! All lengths are in metres, angles in degrees where the name says so.
 #![deny(missing_docs)]
@@ -19,6 +22,8 @@ pub mod lattice;
 mod naca4;
 mod polygon;
 mod shape;
+mod solid;
+mod wigley;
 
 pub use body_layers::{body_particle_estimate, body_particles};
 pub use circle::Circle;
@@ -26,6 +31,8 @@ pub use lattice::{box_body, box_points, fill_box, tank_wall_count, tank_walls};
 pub use naca4::Naca4;
 pub use polygon::{polygon_area, polygon_signed_distance};
 pub use shape::{Shape2, SurfaceSample};
+pub use solid::{solid_particle_bound, solid_particles, Cuboid, Shape3, Sphere};
+pub use wigley::Wigley;
 
 pub use sph_core::{Real, Vector};
 
@@ -41,3 +48,5 @@ pub enum GeometryError {
 
 #[cfg(test)]
 mod shape_tests;
+#[cfg(test)]
+mod solid_tests;

@@ -20,7 +20,7 @@ use sph_boundary::{
     Adami2012, BoundaryModel, DalrympleKnio2001, English2022, MonaghanKos1999, WallSlip, BODY, WALL_NORMAL,
 };
 use sph_core::{EquationOfState, LinearEos, NewParticle, ParticleKind, ParticleSet, Real, Tait, Vector};
-use sph_geometry::{body_particles, box_body, fill_box, tank_walls, Shape2};
+use sph_geometry::{body_particles, box_body, fill_box, solid_particles, tank_walls, Shape2, Shape3};
 use sph_kernels::{CubicSpline, Kernel, QuinticSpline, WendlandC2};
 use sph_solver::diffusion::{
     DensityDiffusion, Fourtakas2019, HydrostaticReference, MolteniColagrossi2009, NoDiffusion,
@@ -94,12 +94,33 @@ pub fn particles<const D: usize>(
     // Outlines in 2D; boxes (lower and upper corners) in 3D.
     let shapes = if D == 2 { case.body_shapes()? } else { Vec::new() };
     let boxes = box_corners::<D>(case);
+    let solids = curved_solids(case)?;
+    let spacings = refine::body_wall_spacings(case);
+    let tank_origin = to_vector::<D>(&case.geometry.tank_min);
+    // A curved solid's walls are the lattice points inside it ([`solid_walls`]): a fluid point
+    // of the same lattice outside it is at least dp from every one, and the two partition
+    // the lattice, so the fluid keeps every point outside (a clearance of dp/2 would leave a
+    // shell half a cell thick empty and make the body look larger). Off that lattice, or
+    // beside a finer wall, the clearance is dp/2.
+    let clearance = |x: &Vector<D>, b: usize| {
+        let on_lattice = (0..D).all(|k| {
+            let f = (x[k] - tank_origin[k]) / dp - 0.5;
+            (f - f.round()).abs() < 1e-6
+        });
+        if on_lattice && spacings[b] == dp {
+            0.0
+        } else {
+            0.5 * dp
+        }
+    };
     let in_body = |x: &Vector<D>| {
         if D == 2 {
             let x2 = Vector::<2>::new(x[0], x[1]);
             shapes.iter().any(|s| s.signed_distance(&x2) < 0.5 * dp)
         } else {
+            let x3 = Vector::<3>::from_fn(|k, _| x[k]);
             boxes.iter().any(|(_, lo, hi)| (0..D).all(|k| x[k] > lo[k] - 0.5 * dp && x[k] < hi[k] + 0.5 * dp))
+                || solids.iter().any(|(b, s)| s.signed_distance(&x3) < clearance(x, *b))
         }
     };
     for block in &geo.fluid {
@@ -153,6 +174,7 @@ pub fn particles<const D: usize>(
         .map(|(x, m)| (x, m, 0.0, dp, volume))
         .collect();
     walls.extend(body_walls::<D>(case, &shapes, &boxes));
+    walls.extend(solid_walls::<D>(case, &solids));
     for (x, mirror, body, s, v) in walls {
         let p = hydrostatic(&x);
         // A body inside a refined region has walls at that region's spacing (the same mass
@@ -188,6 +210,55 @@ fn box_corners<const D: usize>(case: &Case) -> Vec<(usize, Vector<D>, Vector<D>)
             _ => None,
         })
         .collect()
+}
+
+/// A curved 3D body with its index in `geometry.bodies`.
+type Solid = (usize, Box<dyn Shape3>);
+
+/// The curved 3D bodies of a case (Sphere, Wigley) with their index in `geometry.bodies`
+/// (none in 2D; a Box has its own walls, [`box_body`]).
+fn curved_solids(case: &Case) -> Result<Vec<Solid>, CaseError> {
+    let mut out = Vec::new();
+    for (b, body) in case.geometry.bodies.iter().enumerate() {
+        if case.dimension == 3 && body.is_solid() && !matches!(body, BodyConfig::Box { .. }) {
+            let solid = body.solid().map_err(|e| {
+                CaseError::invalid(format!("geometry.bodies[{b}]"), body.kind_name(), e.to_string())
+            })?;
+            out.push((b, solid));
+        }
+    }
+    Ok(out)
+}
+
+/// The wall particles of the curved 3D bodies ([`solid_particles`] on the tank's lattice at
+/// the body's spacing), as [`body_walls`] gives them. Points behind a tank wall are left to
+/// that wall: a half hull whose centre plane is the tank's side wall keeps the half in the
+/// water.
+fn solid_walls<const D: usize>(
+    case: &Case,
+    solids: &[Solid],
+) -> Vec<(Vector<D>, Vector<D>, Real, Real, Real)> {
+    let geo = &case.geometry;
+    let spacings = refine::body_wall_spacings(case);
+    let (lo, hi) = (to_vector::<3>(&geo.tank_min), to_vector::<3>(&geo.tank_max));
+    let open_top = !geo.closed_top;
+    let inside = |x: &Vector<3>| (0..3).all(|k| x[k] > lo[k] && (x[k] < hi[k] || (k == 2 && open_top)));
+    let mut walls = Vec::new();
+    for (b, solid) in solids {
+        let s = spacings[*b];
+        for (x, m) in solid_particles(&**solid, &lo, s, refine::body_wall_layers(case, s)) {
+            if inside(&x) {
+                walls.push((
+                    Vector::<D>::from_fn(|k, _| x[k]),
+                    Vector::<D>::from_fn(|k, _| m[k]),
+                    (b + 1) as Real,
+                    s,
+                    s.powi(3),
+                ));
+            }
+        }
+    }
+    walls
 }
 
 /// The wall particles of the bodies, each with its mirror vector, its body value b + 1, its

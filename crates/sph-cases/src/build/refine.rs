@@ -46,20 +46,32 @@ fn regions<const D: usize>(case: &Case, r: &RefinementConfig) -> Result<Vec<Box<
             RegionConfig::Band { body, width, level } => {
                 let field = format!("refinement.regions[{k}].body");
                 if D != 2 {
-                    let crate::case::BodyConfig::Box { min, max } = &case.geometry.bodies[*body] else {
-                        return Err(CaseError::invalid(
-                            field,
-                            body,
-                            "a Box body (the 3D bodies with a surface)",
-                        ));
-                    };
-                    let (lo, hi) = (to_vector::<D>(min), to_vector::<D>(max));
-                    out.push(Box::new(Band {
-                        distance: Arc::new(move |x: &Vector<D>| box_distance(&lo, &hi, x)),
-                        width: *width,
-                        level: *level,
-                        name: format!("geometry.bodies[{body}] (box)"),
-                    }));
+                    let config = &case.geometry.bodies[*body];
+                    if let crate::case::BodyConfig::Box { min, max } = config {
+                        let (lo, hi) = (to_vector::<D>(min), to_vector::<D>(max));
+                        out.push(Box::new(Band {
+                            distance: Arc::new(move |x: &Vector<D>| box_distance(&lo, &hi, x)),
+                            width: *width,
+                            level: *level,
+                            name: format!("geometry.bodies[{body}] (box)"),
+                        }));
+                        continue;
+                    }
+                    let solid: Arc<dyn sph_geometry::Shape3> = Arc::from(
+                        config.solid().map_err(|e| CaseError::invalid(field.clone(), body, e.to_string()))?,
+                    );
+                    let (lo, hi) = solid.bounds();
+                    let (w, name) = (*width, format!("geometry.bodies[{body}] ({})", solid.label()));
+                    // The solid's box grown by the width first: a hull's distance is an iteration.
+                    let distance: Distance<D> = Arc::new(move |x: &Vector<D>| {
+                        let p = Vector::<3>::from_fn(|k, _| x[k]);
+                        if (0..3).any(|k| p[k] < lo[k] - w || p[k] > hi[k] + w) {
+                            Real::INFINITY
+                        } else {
+                            solid.signed_distance(&p)
+                        }
+                    });
+                    out.push(Box::new(Band { distance, width: w, level: *level, name }));
                     continue;
                 }
                 let shape = case.geometry.bodies[*body]
@@ -140,6 +152,10 @@ pub fn body_wall_levels(case: &Case) -> Vec<u8> {
         .map(|b| {
             let bounds = match &bodies[b] {
                 crate::case::BodyConfig::Box { min, max } => Some((min.clone(), max.clone())),
+                body if body.is_solid() => body.solid().ok().map(|s| {
+                    let (lo, hi) = s.bounds();
+                    (lo.iter().copied().collect(), hi.iter().copied().collect())
+                }),
                 body => body.shape().ok().map(|s| {
                     let (lo, hi) = s.bounds();
                     (vec![lo.x, lo.y], vec![hi.x, hi.y])

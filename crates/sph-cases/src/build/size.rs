@@ -5,7 +5,7 @@
 use crate::case::{to_vector, BodyConfig, Case};
 use crate::CaseError;
 use sph_core::{Real, Vector};
-use sph_geometry::{body_particle_estimate, box_points, tank_wall_count};
+use sph_geometry::{body_particle_estimate, box_points, solid_particle_bound, tank_wall_count};
 
 /// A lower bound of the memory a particle needs during a run, bytes: its columns and the
 /// integrator's history (2D about 130 B, 3D 160 B), the derivatives and pair factors (70 B,
@@ -77,6 +77,12 @@ pub fn count<const D: usize>(case: &Case) -> Result<ParticleCount, CaseError> {
             let n = box_points(&to_vector::<D>(min), &to_vector::<D>(max), s)
                 .ok_or_else(|| too_many("a body"))?;
             walls = walls.saturating_add(n as u64);
+        } else if D == 3 && body.is_solid() {
+            // The lattice points of the bounds: an upper bound (a hull's layers fill most of it).
+            let solid = body
+                .solid()
+                .map_err(|e| CaseError::invalid("geometry.bodies", body.kind_name(), e.to_string()))?;
+            walls = walls.saturating_add(solid_particle_bound(&*solid, s).ok_or_else(|| too_many("a body"))?);
         }
     }
     let mut buffers: u64 = 0;

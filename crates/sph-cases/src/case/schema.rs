@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 use sph_core::Real;
-use sph_geometry::{Circle, GeometryError, Naca4, Shape2};
+use sph_geometry::{Circle, Cuboid, GeometryError, Naca4, Shape2, Shape3, Sphere, Wigley};
 use sph_kernels::{CubicSpline, Kernel, QuinticSpline, WendlandC2};
 
 /// A case file.
@@ -430,6 +430,29 @@ pub enum BodyConfig {
         /// Upper corner, m (the top may rise above an open tank's top).
         max: Vec<Real>,
     },
+    /// A sphere (3D only).
+    Sphere {
+        /// Centre, m.
+        centre: Vec<Real>,
+        /// Radius, m (at least 2 dp).
+        radius: Real,
+    },
+    /// The Wigley parabolic hull (3D only), y = (B/2) (1 - (2x/L)^2) (1 - (z/T)^2) below the
+    /// waterline, wall-sided above it up to a flat deck; the bow towards -x (2x/L = -1), so a
+    /// current along +x meets the bow first. Its centre plane may lie on a tank side wall
+    /// (y = tank_min[1]): the half hull of a case with a symmetry plane.
+    Wigley {
+        /// Length L, m.
+        length: Real,
+        /// Beam B, m.
+        beam: Real,
+        /// Draft T, m.
+        draft: Real,
+        /// Height of the deck above the design waterline, m (above the waves: 0.5 T or more).
+        freeboard: Real,
+        /// Midship on the centre plane at the design waterline, m.
+        midship: Vec<Real>,
+    },
 }
 
 impl BodyConfig {
@@ -450,39 +473,92 @@ impl BodyConfig {
             BodyConfig::Naca { code, chord, angle_of_attack, pivot, pivot_chord_fraction } => Box::new(
                 Naca4::new(code, *chord, *angle_of_attack, point("pivot", pivot)?, *pivot_chord_fraction)?,
             ),
-            BodyConfig::Box { .. } => {
-                return Err(GeometryError::InvalidShape(
-                    "a Box body is a 3D solid and has no 2D outline".to_string(),
-                ))
+            BodyConfig::Box { .. } | BodyConfig::Sphere { .. } | BodyConfig::Wigley { .. } => {
+                return Err(GeometryError::InvalidShape(format!(
+                    "a {} body is a 3D solid and has no 2D outline",
+                    self.kind_name()
+                )))
             }
         })
     }
 
+    /// The solid of the body (3D); the error names the parameter, its value and what is
+    /// allowed.
+    pub fn solid(&self) -> Result<Box<dyn Shape3>, GeometryError> {
+        let point = |name: &str, v: &[Real]| {
+            if v.len() == 3 {
+                Ok(sph_core::Vector::<3>::new(v[0], v[1], v[2]))
+            } else {
+                Err(GeometryError::InvalidShape(format!("{name} has {} components, 3 expected", v.len())))
+            }
+        };
+        Ok(match self {
+            BodyConfig::Box { min, max } => {
+                Box::new(Cuboid { min: point("min", min)?, max: point("max", max)? })
+            }
+            BodyConfig::Sphere { centre, radius } => {
+                Box::new(Sphere::new(point("centre", centre)?, *radius)?)
+            }
+            BodyConfig::Wigley { length, beam, draft, freeboard, midship } => {
+                Box::new(Wigley::new(*length, *beam, *draft, *freeboard, point("midship", midship)?)?)
+            }
+            BodyConfig::Cylinder { .. } | BodyConfig::Naca { .. } => {
+                return Err(GeometryError::InvalidShape(format!(
+                    "a {} body is a 2D outline and has no 3D solid",
+                    self.kind_name()
+                )))
+            }
+        })
+    }
+
+    /// The variant's name in the case file.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            BodyConfig::Cylinder { .. } => "Cylinder",
+            BodyConfig::Naca { .. } => "Naca",
+            BodyConfig::Box { .. } => "Box",
+            BodyConfig::Sphere { .. } => "Sphere",
+            BodyConfig::Wigley { .. } => "Wigley",
+        }
+    }
+
+    /// Whether the body is a 3D solid (Box, Sphere, Wigley).
+    pub fn is_solid(&self) -> bool {
+        matches!(self, BodyConfig::Box { .. } | BodyConfig::Sphere { .. } | BodyConfig::Wigley { .. })
+    }
+
     /// The point about which the body's moment is taken: a cylinder's centre, a foil's pivot,
-    /// a box's centre, m.
+    /// a box's centre, a sphere's centre, a hull's midship at the waterline, m.
     pub fn reference_point(&self) -> Vec<Real> {
         match self {
             BodyConfig::Cylinder { centre, .. } => centre.clone(),
             BodyConfig::Naca { pivot, .. } => pivot.clone(),
             BodyConfig::Box { min, max } => min.iter().zip(max).map(|(a, b)| 0.5 * (a + b)).collect(),
+            BodyConfig::Sphere { centre, .. } => centre.clone(),
+            BodyConfig::Wigley { midship, .. } => midship.clone(),
         }
     }
 
     /// The reference length of the body's force coefficients: a cylinder's diameter, a foil's
-    /// chord, a box's length along x, m.
+    /// chord, a box's length along x, a sphere's diameter, a hull's length, m.
     pub fn reference_length(&self) -> Real {
         match self {
             BodyConfig::Cylinder { radius, .. } => 2.0 * radius,
             BodyConfig::Naca { chord, .. } => *chord,
             BodyConfig::Box { min, max } => max.first().zip(min.first()).map_or(0.0, |(b, a)| b - a),
+            BodyConfig::Sphere { radius, .. } => 2.0 * radius,
+            BodyConfig::Wigley { length, .. } => *length,
         }
     }
 
-    /// The angle of attack, rad (0 for a cylinder or a box).
+    /// The angle of attack, rad (0 but for a foil).
     pub fn angle_of_attack(&self) -> Real {
         match self {
             BodyConfig::Naca { angle_of_attack, .. } => angle_of_attack.to_radians(),
-            BodyConfig::Cylinder { .. } | BodyConfig::Box { .. } => 0.0,
+            BodyConfig::Cylinder { .. }
+            | BodyConfig::Box { .. }
+            | BodyConfig::Sphere { .. }
+            | BodyConfig::Wigley { .. } => 0.0,
         }
     }
 }

@@ -361,14 +361,17 @@ impl Geometry {
 impl Validate for BodyConfig {
     fn validate(&self, case: &Case, field: &str) -> Result<(), CaseError> {
         let (d, g) = (case.dimension, &case.geometry);
-        if let BodyConfig::Box { min, max } = self {
-            return validate_box(case, field, min, max);
+        match self {
+            BodyConfig::Box { min, max } => return validate_box(case, field, min, max),
+            BodyConfig::Sphere { centre, radius } => return validate_sphere(case, field, centre, *radius),
+            BodyConfig::Wigley { .. } => return validate_wigley(self, case, field),
+            BodyConfig::Cylinder { .. } | BodyConfig::Naca { .. } => {}
         }
         if d != 2 {
             return Err(CaseError::invalid(
                 field,
-                "a Cylinder or Naca body",
-                "these bodies in 2D only (Box in 3D)",
+                format!("a {} body", self.kind_name()),
+                "Cylinder and Naca bodies in 2D only (Box, Sphere or Wigley in 3D)",
             ));
         }
         let inside = |name: &str, x: &[Real]| -> Result<(), CaseError> {
@@ -396,7 +399,7 @@ impl Validate for BodyConfig {
                 inside("pivot", pivot)?;
                 self.shape().map_err(|e| CaseError::invalid(field, "Naca", e.to_string()))?;
             }
-            BodyConfig::Box { .. } => {}
+            BodyConfig::Box { .. } | BodyConfig::Sphere { .. } | BodyConfig::Wigley { .. } => {}
         }
         Ok(())
     }
@@ -410,7 +413,7 @@ fn validate_box(case: &Case, field: &str, min: &[Real], max: &[Real]) -> Result<
         return Err(CaseError::invalid(
             field,
             "a Box body",
-            "Box bodies in 3D only (Cylinder or Naca in 2D)",
+            "Box, Sphere and Wigley bodies in 3D only (Cylinder or Naca in 2D)",
         ));
     }
     vector(&format!("{field}.min"), min, d)?;
@@ -438,6 +441,93 @@ fn validate_box(case: &Case, field: &str, min: &[Real], max: &[Real]) -> Result<
                 format!("at least dp = {} above min[{k}] = {}", case.dp, min[k]),
             ));
         }
+    }
+    Ok(())
+}
+
+/// A 3D body's refusal in 2D.
+fn only_3d(case: &Case, field: &str, kind: &str) -> Result<(), CaseError> {
+    if case.dimension == 3 {
+        return Ok(());
+    }
+    Err(CaseError::invalid(
+        field,
+        format!("a {kind} body"),
+        "Box, Sphere and Wigley bodies in 3D only (Cylinder or Naca in 2D)",
+    ))
+}
+
+/// A finite length of at least `least` m.
+fn length_at_least(path: String, v: Real, least: Real, what: &str) -> Result<(), CaseError> {
+    if v.is_finite() && v >= least {
+        Ok(())
+    } else {
+        Err(CaseError::invalid(path, v, format!("a finite {what} of at least {least} m")))
+    }
+}
+
+/// A sphere: 3D, a finite radius of at least 2 dp, inside the tank (it may rise through an
+/// open top).
+fn validate_sphere(case: &Case, field: &str, centre: &[Real], radius: Real) -> Result<(), CaseError> {
+    only_3d(case, field, "Sphere")?;
+    let g = &case.geometry;
+    vector(&format!("{field}.centre"), centre, 3)?;
+    length_at_least(format!("{field}.radius"), radius, 2.0 * case.dp, "radius (2 dp)")?;
+    for (k, &c) in centre.iter().enumerate() {
+        let (lo, hi) = (c - radius, c + radius);
+        if lo < g.tank_min[k] || ((k < 2 || g.closed_top) && hi > g.tank_max[k]) {
+            return Err(CaseError::invalid(
+                format!("{field}.centre[{k}]"),
+                c,
+                format!(
+                    "a centre that keeps the sphere of radius {radius} m inside the tank, \
+                     [{} + {radius}, {} - {radius}]",
+                    g.tank_min[k], g.tank_max[k]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A Wigley hull: 3D, dimensions of at least 2 dp (the beam: one lattice point across each
+/// half), its length and keel inside the tank, the centre plane either on the tank's low side
+/// wall (a half hull) or with the whole beam inside, and a closed lid above the deck.
+fn validate_wigley(body: &BodyConfig, case: &Case, field: &str) -> Result<(), CaseError> {
+    let BodyConfig::Wigley { length, beam, draft, freeboard, midship } = body else {
+        return Ok(());
+    };
+    only_3d(case, field, "Wigley")?;
+    let (g, dp, eps) = (&case.geometry, case.dp, 1e-9 * case.dp);
+    vector(&format!("{field}.midship"), midship, 3)?;
+    length_at_least(format!("{field}.length"), *length, 2.0 * dp, "length (2 dp)")?;
+    length_at_least(format!("{field}.beam"), *beam, 2.0 * dp, "beam (2 dp)")?;
+    length_at_least(format!("{field}.draft"), *draft, 2.0 * dp, "draft (2 dp)")?;
+    length_at_least(format!("{field}.freeboard"), *freeboard, 0.0, "height")?;
+    let out = |k: usize, allowed: String| {
+        Err(CaseError::invalid(format!("{field}.midship[{k}]"), midship[k], allowed))
+    };
+    if midship[0] - 0.5 * length < g.tank_min[0] || midship[0] + 0.5 * length > g.tank_max[0] {
+        return out(
+            0,
+            format!("bow and stern inside the tank: in [{} + L/2, {} - L/2]", g.tank_min[0], g.tank_max[0]),
+        );
+    }
+    let on_wall = (midship[1] - g.tank_min[1]).abs() <= eps;
+    if !on_wall && (midship[1] - 0.5 * beam < g.tank_min[1] || midship[1] + 0.5 * beam > g.tank_max[1]) {
+        return out(
+            1,
+            format!(
+                "the centre plane on the side wall y = {} (a half hull) or the beam inside the tank",
+                g.tank_min[1]
+            ),
+        );
+    }
+    if midship[1] + 0.5 * beam > g.tank_max[1] {
+        return out(1, format!("the beam inside the tank: at most {} - B/2", g.tank_max[1]));
+    }
+    if midship[2] - draft < g.tank_min[2] + dp || (g.closed_top && midship[2] + freeboard > g.tank_max[2]) {
+        return out(2, format!("the keel above the floor {} + dp and the deck below a lid", g.tank_min[2]));
     }
     Ok(())
 }

@@ -1,0 +1,178 @@
+//! 3D bodies: the [`Shape3`] trait (signed distance and closest point of a closed surface),
+//! the [`Sphere`] and the [`Cuboid`], and [`solid_particles`], the wall layers of any of them
+//! laid on the fluid's lattice with the mirror vectors that mDBC and Adami read.
+
+use crate::GeometryError;
+use sph_core::{Real, Vector};
+
+/// A closed 3D body.
+pub trait Shape3: std::fmt::Debug + Send + Sync {
+    /// Signed distance from x to the surface, m: negative inside the body, positive outside.
+    fn signed_distance(&self, x: &Vector<3>) -> Real;
+    /// The point of the surface nearest to x, m.
+    fn closest_point(&self, x: &Vector<3>) -> Vector<3>;
+    /// Axis-aligned bounding box (min, max), m.
+    fn bounds(&self) -> (Vector<3>, Vector<3>);
+    /// The body's volume, m^3.
+    fn volume(&self) -> Real;
+    /// A short label for logs and tables, e.g. "sphere D=0.060 m".
+    fn label(&self) -> String;
+}
+
+/// A sphere of centre `centre` and radius `radius`, m.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sphere {
+    centre: Vector<3>,
+    radius: Real,
+}
+
+impl Sphere {
+    /// A sphere; the radius must be finite and positive, the centre finite.
+    pub fn new(centre: Vector<3>, radius: Real) -> Result<Self, GeometryError> {
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(GeometryError::InvalidShape(format!(
+                "sphere radius {radius} m: a finite radius > 0 expected"
+            )));
+        }
+        if !centre.iter().all(|c| c.is_finite()) {
+            return Err(GeometryError::InvalidShape(format!(
+                "sphere centre {centre:?}: finite coordinates expected"
+            )));
+        }
+        Ok(Self { centre, radius })
+    }
+}
+
+impl Shape3 for Sphere {
+    fn signed_distance(&self, x: &Vector<3>) -> Real {
+        (x - self.centre).norm() - self.radius
+    }
+
+    fn closest_point(&self, x: &Vector<3>) -> Vector<3> {
+        let r = x - self.centre;
+        let n = r.norm();
+        // The centre is equidistant from every surface point: take the top.
+        let dir = if n > 0.0 { r / n } else { Vector::<3>::z() };
+        self.centre + dir * self.radius
+    }
+
+    fn bounds(&self) -> (Vector<3>, Vector<3>) {
+        let r = Vector::<3>::repeat(self.radius);
+        (self.centre - r, self.centre + r)
+    }
+
+    fn volume(&self) -> Real {
+        4.0 / 3.0 * std::f64::consts::PI * self.radius.powi(3)
+    }
+
+    fn label(&self) -> String {
+        format!("sphere D={:.3} m", 2.0 * self.radius)
+    }
+}
+
+/// A solid rectangular box with corners `min` and `max`, m (its walls in a case come from
+/// [`crate::box_body`], which leaves out the faces on a tank wall; this is its distance, for
+/// refinement bands and the fluid's clearance).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cuboid {
+    /// Lower corner, m.
+    pub min: Vector<3>,
+    /// Upper corner, m.
+    pub max: Vector<3>,
+}
+
+impl Shape3 for Cuboid {
+    fn signed_distance(&self, x: &Vector<3>) -> Real {
+        let q = Vector::<3>::from_fn(|k, _| {
+            (x[k] - 0.5 * (self.min[k] + self.max[k])).abs() - 0.5 * (self.max[k] - self.min[k])
+        });
+        q.map(|v| v.max(0.0)).norm() + q.max().min(0.0)
+    }
+
+    fn closest_point(&self, x: &Vector<3>) -> Vector<3> {
+        let clamped = Vector::<3>::from_fn(|k, _| x[k].clamp(self.min[k], self.max[k]));
+        if clamped != *x {
+            return clamped;
+        }
+        // Inside: onto the nearest face.
+        let (mut best, mut axis, mut to) = (Real::INFINITY, 0, 0.0);
+        for k in 0..3 {
+            for face in [self.min[k], self.max[k]] {
+                if (x[k] - face).abs() < best {
+                    (best, axis, to) = ((x[k] - face).abs(), k, face);
+                }
+            }
+        }
+        let mut p = *x;
+        p[axis] = to;
+        p
+    }
+
+    fn bounds(&self) -> (Vector<3>, Vector<3>) {
+        (self.min, self.max)
+    }
+
+    fn volume(&self) -> Real {
+        (self.max - self.min).iter().product()
+    }
+
+    fn label(&self) -> String {
+        let s = self.max - self.min;
+        format!("box {:.3} x {:.3} x {:.3} m", s.x, s.y, s.z)
+    }
+}
+
+/// The lattice points origin + (k + 1/2) dp (k integer) that lie inside `shape` within
+/// `layers` dp of its surface (-layers dp <= signed distance < 0), each with its mirror
+/// vector m = 2 (closest_point(x) - x), which points out of the body with |m| = 2 x depth.
+///
+/// On the fluid's lattice (origin: the tank's lower corner) the wall particles sit where the
+/// fluid would, and the fluid laid at a clearance of dp/2 outside meets them at the spacing of
+/// the lattice. A part of the body thinner than the lattice holds no lattice point and gets no
+/// particle: a sharp edge is rounded off by up to dp/2 (the bow and stern of a Wigley hull).
+/// Points are visited in lattice order (x fastest), so the result does not depend on threads.
+///
+/// # Panics
+/// If dp is not finite and positive.
+pub fn solid_particles(
+    shape: &dyn Shape3,
+    origin: &Vector<3>,
+    dp: Real,
+    layers: usize,
+) -> Vec<(Vector<3>, Vector<3>)> {
+    assert!(dp.is_finite() && dp > 0.0, "solid_particles: dp must be finite and > 0, got {dp}");
+    let reach = layers as Real * dp;
+    let (lo, hi) = shape.bounds();
+    // Lattice index ranges covering the bounds: x_k = origin + (k + 1/2) dp.
+    let range = |a: usize| {
+        let first = ((lo[a] - origin[a]) / dp - 0.5).floor() as i64;
+        let last = ((hi[a] - origin[a]) / dp - 0.5).ceil() as i64;
+        first..=last
+    };
+    let mut out = Vec::new();
+    for k in range(2) {
+        for j in range(1) {
+            for i in range(0) {
+                let x = origin + Vector::<3>::new(i as Real + 0.5, j as Real + 0.5, k as Real + 0.5) * dp;
+                let d = shape.signed_distance(&x);
+                if d < 0.0 && d >= -reach {
+                    out.push((x, 2.0 * (shape.closest_point(&x) - x)));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// An upper bound on the number of particles [`solid_particles`] gives, from the lattice
+/// points of the shape's bounds; `None` where it overflows a 64-bit count.
+pub fn solid_particle_bound(shape: &dyn Shape3, dp: Real) -> Option<u64> {
+    let (lo, hi) = shape.bounds();
+    (0..3).try_fold(1u64, |n, a| {
+        let cells = ((hi[a] - lo[a]) / dp).ceil() + 2.0;
+        if !(0.0..1e18).contains(&cells) {
+            return None;
+        }
+        n.checked_mul(cells as u64)
+    })
+}

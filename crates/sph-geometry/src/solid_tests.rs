@@ -1,0 +1,171 @@
+//! Tests of the 3D bodies and their wall layers.
+
+use crate::*;
+
+/// A reproducible stream of numbers in [0, 1) (a 64-bit LCG; the tests need no statistics).
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> Real {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (self.0 >> 11) as Real / (1u64 << 53) as Real
+    }
+}
+
+/// Points on the unit sphere, spread evenly (Fibonacci lattice).
+fn sphere_directions(n: usize) -> Vec<Vector<3>> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let z = 1.0 - 2.0 * (i as Real + 0.5) / n as Real;
+            let r = (1.0 - z * z).sqrt();
+            let a = golden * i as Real;
+            Vector::<3>::new(r * a.cos(), r * a.sin(), z)
+        })
+        .collect()
+}
+
+#[test]
+fn a_sphere_has_the_exact_distance_and_closest_point() {
+    let c = Vector::<3>::new(0.3, -0.2, 0.5);
+    let s = Sphere::new(c, 0.1).unwrap();
+    for d in sphere_directions(50) {
+        for r in [0.0, 0.05, 0.1, 0.3] {
+            let x = c + d * r;
+            assert!((s.signed_distance(&x) - (r - 0.1)).abs() < 1e-14);
+            if r > 0.0 {
+                assert!((s.closest_point(&x) - (c + d * 0.1)).norm() < 1e-14);
+            }
+        }
+    }
+    assert!((s.volume() - 4.0 / 3.0 * std::f64::consts::PI * 1e-3).abs() < 1e-15);
+    assert!(Sphere::new(c, 0.0).is_err() && Sphere::new(c, Real::NAN).is_err());
+}
+
+/// The wall layers of a sphere R = 10 dp, 3 layers: every particle inside within 3 dp of the
+/// surface with |m| = 2 x depth along the outward radius; as many particles as the shell's
+/// volume holds lattice cells (the lattice count of a shell this size is within 2%); and no
+/// surface point further than sqrt(3) dp from a particle (the lattice point nearest the point
+/// sqrt(3)/2 dp under the surface is inside and within that distance).
+#[test]
+fn a_sphere_gets_full_wall_layers_with_radial_mirrors() {
+    let (dp, layers, r) = (0.01, 3, 0.1);
+    let c = Vector::<3>::new(0.5, 0.5, 0.5);
+    let s = Sphere::new(c, r).unwrap();
+    let walls = solid_particles(&s, &Vector::<3>::zeros(), dp, layers);
+    for (x, m) in &walls {
+        let depth = r - (x - c).norm();
+        assert!(depth > 0.0 && depth <= 3.0 * dp + 1e-12, "particle at depth {depth}");
+        assert!((m.norm() - 2.0 * depth).abs() < 1e-12);
+        assert!((m.normalize() - (x - c).normalize()).norm() < 1e-12, "mirror not radial");
+        // On the lattice (k + 1/2) dp.
+        for k in 0..3 {
+            let f = x[k] / dp - 0.5;
+            assert!((f - f.round()).abs() < 1e-9);
+        }
+    }
+    let pi = std::f64::consts::PI;
+    let shell = 4.0 / 3.0 * pi * (r.powi(3) - (r - 3.0 * dp).powi(3)) / dp.powi(3);
+    let n = walls.len() as Real;
+    assert!((n / shell - 1.0).abs() < 0.02, "{n} particles against {shell:.0} lattice cells of the shell");
+    for d in sphere_directions(400) {
+        let p = c + d * r;
+        let near = walls.iter().map(|(x, _)| (x - p).norm()).fold(Real::INFINITY, Real::min);
+        assert!(near < 3f64.sqrt() * dp, "surface point {p:?} is {near} m from the nearest wall particle");
+    }
+    assert!(solid_particle_bound(&s, dp).unwrap() >= walls.len() as u64);
+}
+
+fn wigley() -> Wigley {
+    Wigley::new(2.5, 0.25, 0.15625, 0.1, Vector::<3>::new(3.0, 0.0, 0.6)).unwrap()
+}
+
+#[test]
+fn the_wigley_surface_is_the_formula() {
+    let hull = wigley();
+    let (l, b, t) = hull.dimensions();
+    let m = Vector::<3>::new(3.0, 0.0, 0.6);
+    let mut rng = Lcg(7);
+    for _ in 0..500 {
+        let (u, w) = ((rng.next() - 0.5) * 0.98 * l, -t * 0.98 * rng.next());
+        let y = 0.5 * b * (1.0 - (2.0 * u / l).powi(2)) * (1.0 - (w / t).powi(2));
+        assert!((hull.half_breadth(u, w) - y).abs() < 1e-15);
+        for side in [1.0, -1.0] {
+            let on = m + Vector::<3>::new(u, side * y, w);
+            assert!(hull.signed_distance(&on).abs() < 1e-9, "surface point {on:?}");
+            // A little inside the section and a little outside.
+            let inner = m + Vector::<3>::new(u, side * 0.9 * y, w);
+            let outer = m + Vector::<3>::new(u, side * (1.1 * y + 1e-3), w);
+            assert!(hull.signed_distance(&inner) < 0.0 && hull.signed_distance(&outer) > 0.0);
+        }
+    }
+    // The keel, stem and deck.
+    assert!(hull.signed_distance(&(m + Vector::<3>::new(0.0, 0.0, -t - 0.01))) > 0.0);
+    assert!((hull.signed_distance(&(m + Vector::<3>::new(0.0, 0.0, -t - 0.01))) - 0.01).abs() < 1e-9);
+    assert!((hull.signed_distance(&(m + Vector::<3>::new(-0.5 * l - 0.02, 0.0, -0.05))) - 0.02).abs() < 1e-9);
+    assert!((hull.signed_distance(&(m + Vector::<3>::new(0.0, 0.0, 0.05))) + 0.05).abs() < 1e-9);
+}
+
+/// The projected Newton search finds the nearest point of the hull for points all around it:
+/// never further than the nearest of a dense sample of the surface (both sides, deck
+/// included), and no nearer than that sample less its resolution; the returned point lies on
+/// the surface.
+#[test]
+fn the_wigley_distance_is_the_nearest_of_all_surface_points() {
+    let hull = wigley();
+    let (l, _, t) = hull.dimensions();
+    let f = 0.1;
+    let m = Vector::<3>::new(3.0, 0.0, 0.6);
+    let (nu, nw) = (400, 100);
+    let mut samples = Vec::new();
+    for i in 0..=nu {
+        let u = -0.5 * l + l * i as Real / nu as Real;
+        for k in 0..=nw {
+            let w = -t + (t + f) * k as Real / nw as Real;
+            let y = hull.half_breadth(u, w);
+            samples.push(m + Vector::<3>::new(u, y, w));
+            samples.push(m + Vector::<3>::new(u, -y, w));
+        }
+        for k in 0..=20 {
+            let y = hull.half_breadth(u, 0.0) * (2.0 * k as Real / 20.0 - 1.0);
+            samples.push(m + Vector::<3>::new(u, y, f));
+        }
+    }
+    // The sample is no coarser than half a cell's diagonal on the surface (slopes up to 1.6).
+    let resolution = 0.5 * ((l / nu as Real).powi(2) + ((t + f) / nw as Real * 1.9).powi(2)).sqrt();
+    let (lo, hi) = hull.bounds();
+    let mut rng = Lcg(11);
+    for _ in 0..200 {
+        let x = Vector::<3>::from_fn(|k, _| lo[k] - 0.05 + (hi[k] - lo[k] + 0.1) * rng.next());
+        let d = hull.signed_distance(&x).abs();
+        let brute = samples.iter().map(|s| (s - x).norm()).fold(Real::INFINITY, Real::min);
+        assert!(d <= brute + 1e-12, "{x:?}: Newton {d} m, but a surface sample is {brute} m away");
+        assert!(d >= brute - resolution, "{x:?}: Newton {d} m below the sample's {brute} - {resolution}");
+        let p = hull.closest_point(&x) - m;
+        let on_side = (p.y.abs() - hull.half_breadth(p.x, p.z)).abs() < 1e-12;
+        let on_deck = (p.z - f).abs() < 1e-12 && p.y.abs() <= hull.half_breadth(p.x, 0.0) + 1e-12;
+        assert!(on_side || on_deck, "closest point {p:?} is not on the surface");
+    }
+}
+
+/// The lattice points inside the hull fill its volume, C_B L B T (C_B = 4/9) below the
+/// waterline and C_WP L B F (C_WP = 2/3) above: at dp = L/200 the count is within 2% (the
+/// surface cells of a hull this size are about 10% of the count, and their errors cancel);
+/// a wrong block coefficient (2/3 instead of 4/9) would miss by 20%.
+#[test]
+fn the_wigley_hull_holds_its_volume_on_the_lattice() {
+    let hull = wigley();
+    let (l, b, t) = hull.dimensions();
+    let dp = l / 200.0;
+    let walls = solid_particles(&hull, &Vector::<3>::new(0.0, -1.0, 0.0), dp, 1000);
+    let volume = walls.len() as Real * dp.powi(3);
+    let expected = l * b * (4.0 / 9.0 * t + 2.0 / 3.0 * 0.1);
+    assert!((hull.volume() - expected).abs() < 1e-15);
+    assert!((volume / expected - 1.0).abs() < 0.02, "lattice volume {volume} against {expected}");
+    assert!((hull.displacement() - 4.0 / 9.0 * l * b * t).abs() < 1e-15);
+    for (x, mirror) in walls.iter().step_by(37) {
+        assert!((mirror.norm() + 2.0 * hull.signed_distance(x)).abs() < 1e-12);
+        // The mirror image lies outside, as far out as the particle is in.
+        assert!((hull.signed_distance(&(x + mirror)) + hull.signed_distance(x)).abs() < 1e-6 * l);
+    }
+}

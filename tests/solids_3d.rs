@@ -1,0 +1,175 @@
+//! 3D validation of the parts (issue 19): still water is hydrostatic in 3D as in 2D, and a
+//! sphere at rest under water feels Archimedes' buoyancy through the body-load sums.
+
+mod common;
+
+use sph_cases::case::Case;
+use sph_core::ParticleKind;
+
+/// The 3D still tank of cases/still_water_3d.ron made deeper (0.1 m x 0.1 m, water 0.14 m at
+/// dp = 0.01 m, h = 1.5 dp) so that the bins below the surface layer are several: after 1 s the
+/// pressure averaged over the last 0.2 s is within 3% of rho0 g (top - z) in every bin below
+/// the surface layer, as in 2D, the peak speed over that time is below 1% of sqrt(gH), no
+/// fluid particle is in a wall and every particle of the start is still there.
+#[test]
+fn still_water_in_3d_is_hydrostatic_and_at_rest() {
+    let text = std::fs::read_to_string(common::root().join("cases/still_water_3d.ron")).unwrap();
+    let text = text
+        .replace("tank_max: [0.1, 0.1, 0.1]", "tank_max: [0.1, 0.1, 0.16]")
+        .replace("max: [0.1, 0.1, 0.06]", "max: [0.1, 0.1, 0.14]")
+        .replace("TimesGravitySpeed(10.0, 0.06)", "TimesGravitySpeed(10.0, 0.14)")
+        .replace("end_time: 0.2,", "end_time: 1.0,")
+        // h = 1.3 dp leaves the 3D tank ringing at a few per cent of sqrt(gH) at the surface
+        // (peak speeds 0.015-0.025 m/s over 1 s); h = 1.5 dp, as the 2D still tank has, settles.
+        .replace("h_over_dp: 1.3,", "h_over_dp: 1.5,");
+    let case = Case::from_ron(&text).unwrap();
+    let (mut solver, info) = sph_cases::build::solver::<3>(&case).unwrap();
+    let ids0 = common::sorted_ids(solver.particles());
+    let (rho0, g, dp, h) = (case.rho0, case.gravity_magnitude(), case.dp, case.h());
+    let depth = 0.14;
+    let (bins, speed_max) =
+        common::settle_and_average(&mut solver, depth, dp, case.end_time, case.end_time - 0.2);
+    let p = solver.particles();
+    assert_eq!(common::sorted_ids(p), ids0, "the particles at the end are not those of the start");
+    for (x, &k) in p.positions().iter().zip(p.kinds()) {
+        if k == ParticleKind::Fluid {
+            assert!(
+                x.x > 0.0 && x.x < 0.1 && x.y > 0.0 && x.y < 0.1 && x.z > 0.0,
+                "fluid particle at {x:?} is in a wall"
+            );
+        }
+    }
+    let top = common::fluid_top(p, dp);
+    eprintln!("{} fluid + {} wall particles, settled surface {top:.5} m", info.fluid, info.boundary);
+    let worst = bins.worst_error(top, h, rho0, g);
+    eprintln!("worst bin error {:.2}%, peak speed {speed_max:.4e} m/s", 100.0 * worst);
+    assert!(worst < 0.03, "hydrostatic pressure error {:.2}% exceeds 3%", 100.0 * worst);
+    let limit = 0.01 * (g * depth).sqrt();
+    assert!(speed_max < limit, "peak speed {speed_max} m/s exceeds 1% of sqrt(gH) = {limit}");
+}
+
+/// A sphere R = 0.04 m (R/dp = 4) at rest with its centre 0.07 m deep in a still tank
+/// 0.16 m x 0.16 m, water 0.14 m deep. The fluid keeps every lattice point outside the sphere,
+/// and the body the fluid sees is the volume of the lattice cells it gave up, V_l = (points
+/// removed) dp^3; Archimedes: the load is rho0 g V_l upwards. The bound, 2%, is the weak
+/// compressibility (the density at the sphere is up to 1% above rho0 at c0 = 10 sqrt(gH))
+/// and the boundary's offset, a small fraction of dp over the surface (0.1 dp would be 7% at
+/// R/dp = 4). V_l itself is within 6% of 4/3 pi R^3: the lattice count of a ball of radius
+/// 4 dp ranges over -5.3% .. +5.9% with the centre's offset. The loads are averaged over
+/// 0.3-0.5 s; the horizontal load and the viscous part must vanish (within 1% of the load).
+fn sphere_buoyancy(boundary: &str) {
+    let text = std::fs::read_to_string(common::root().join("cases/still_water_3d.ron")).unwrap();
+    let text = text
+        .replace(
+            "tank_max: [0.1, 0.1, 0.1],",
+            "tank_max: [0.16, 0.16, 0.16],\n        bodies: [Sphere(centre: [0.08, 0.08, 0.07], radius: 0.04)],",
+        )
+        .replace("max: [0.1, 0.1, 0.06]", "max: [0.16, 0.16, 0.14]")
+        .replace("TimesGravitySpeed(10.0, 0.06)", "TimesGravitySpeed(10.0, 0.14)")
+        .replace("end_time: 0.2,", "end_time: 0.5,")
+        .replace("h_over_dp: 1.3,", "h_over_dp: 1.5,")
+        .replace("boundary: Dynamic,", &format!("boundary: {boundary},"));
+    let case = Case::from_ron(&text).unwrap();
+    let (mut solver, info) = sph_cases::build::solver::<3>(&case).unwrap();
+    let dp = case.dp;
+    let removed = 16 * 16 * 14 - info.fluid;
+    let (volume, sphere) = (removed as f64 * dp.powi(3), 4.0 / 3.0 * std::f64::consts::PI * 0.04f64.powi(3));
+    assert!(
+        (volume / sphere - 1.0).abs() < 0.06,
+        "lattice volume {volume} m^3 against the sphere's {sphere}"
+    );
+    let (mut impulse, mut parts, mut span) = ([0.0; 3], [0.0; 2], 0.0);
+    while solver.time() < case.end_time {
+        solver.step().unwrap();
+        if solver.time() > 0.3 {
+            let load = solver.model().body_loads().unwrap()[0];
+            let dt = solver.last_dt();
+            for (i, f) in impulse.iter_mut().zip(load.force.iter()) {
+                *i += f * dt;
+            }
+            parts[0] += load.pressure[2] * dt;
+            parts[1] += load.viscous[2] * dt;
+            span += dt;
+        }
+    }
+    let f = impulse.map(|i| i / span);
+    let (pressure, viscous) = (parts[0] / span, parts[1] / span);
+    let archimedes = case.rho0 * case.gravity_magnitude() * volume;
+    eprintln!(
+        "{boundary}: F = ({:.4}, {:.4}, {:.4}) N; rho0 g V_l = {archimedes:.4} N (error {:+.2}%), \
+         rho0 g 4/3 pi R^3 = {:.4} N; pressure part {pressure:.4} N, viscous part {viscous:.2e} N",
+        f[0],
+        f[1],
+        f[2],
+        100.0 * (f[2] / archimedes - 1.0),
+        case.rho0 * case.gravity_magnitude() * sphere,
+    );
+    assert!((f[2] / archimedes - 1.0).abs() < 0.02, "{boundary}: load {} N against {archimedes} N", f[2]);
+    assert!((pressure / archimedes - 1.0).abs() < 0.02, "{boundary}: pressure part {pressure} N");
+    assert!(viscous.abs() < 0.01 * archimedes, "{boundary}: viscous part {viscous} N");
+    assert!(f[0].hypot(f[1]) < 0.01 * archimedes, "{boundary}: horizontal load {:?}", &f[..2]);
+}
+
+#[test]
+fn a_submerged_sphere_feels_archimedes_buoyancy_with_mdbc() {
+    sphere_buoyancy("Mdbc");
+}
+
+/// The other two wall models (2.3 minutes together on two cores): `cargo test --release -p
+/// sph-cases --test solids_3d -- --ignored`.
+#[test]
+#[ignore]
+fn a_submerged_sphere_feels_archimedes_buoyancy_with_dynamic_and_adami_walls() {
+    sphere_buoyancy("Dynamic");
+    sphere_buoyancy("Adami");
+}
+
+/// A half Wigley hull (L = 0.3 m, its centre plane on the tank's side wall y = 0) laid out at
+/// dp = 0.01 m: its wall particles are the lattice points inside the half hull in the water
+/// (none behind the side wall), no fluid particle is inside the hull, no fluid particle is
+/// closer than dp to a wall particle (the two share the lattice), and the points the fluid
+/// gave up hold the half hull's submerged volume within the lattice's error: a hull this thin
+/// (3 dp half-beam) has about 250 surface cells against 380 cells of volume, and the count of a
+/// shape on a lattice errs by a fraction of its surface cells; 10% is a tenth of them.
+#[test]
+fn a_half_wigley_hull_is_laid_on_the_fluid_lattice() {
+    let text = std::fs::read_to_string(common::root().join("cases/still_water_3d.ron")).unwrap();
+    let text = text
+        .replace(
+            "tank_max: [0.1, 0.1, 0.1],",
+            "tank_max: [0.5, 0.2, 0.2],\n        bodies: [Wigley(length: 0.3, beam: 0.06, draft: 0.05, \
+             freeboard: 0.03, midship: [0.25, 0.0, 0.1])],",
+        )
+        .replace("max: [0.1, 0.1, 0.06]", "max: [0.5, 0.2, 0.14]");
+    let case = Case::from_ron(&text).unwrap();
+    let dp = case.dp;
+    let p = sph_cases::build::particles::<3>(&case, &*sph_cases::build::eos(&case).unwrap()).unwrap();
+    let hull = case.geometry.bodies[0].solid().unwrap();
+    let body = p.scalar_field(sph_boundary::BODY).unwrap();
+    let is_hull: Vec<bool> = p.scalar(body).iter().map(|&b| b == 1.0).collect();
+    let mut hull_walls = Vec::new();
+    let mut fluid = Vec::new();
+    for (i, x) in p.positions().iter().enumerate() {
+        if is_hull[i] {
+            assert!(x.y > 0.0 && hull.signed_distance(x) < 0.0, "hull wall particle at {x:?}");
+            hull_walls.push(*x);
+        } else if p.kinds()[i] == ParticleKind::Fluid {
+            assert!(hull.signed_distance(x) >= 0.0, "fluid particle at {x:?} inside the hull");
+            fluid.push(*x);
+        }
+    }
+    let closest = fluid
+        .iter()
+        .flat_map(|f| hull_walls.iter().map(move |w| (f - w).norm()))
+        .fold(f64::INFINITY, f64::min);
+    assert!(closest > dp * (1.0 - 1e-9), "a fluid particle is {closest} m from a hull wall particle");
+    // Below the water (0.14 m) the fluid gave up the half hull's submerged volume: the hull
+    // up to 0.04 m above its design waterline (0.1 m) is under water.
+    let submerged = 0.5 * 0.3 * 0.06 * (4.0 / 9.0 * 0.05 + 2.0 / 3.0 * 0.03);
+    let removed = (50 * 20 * 14 - fluid.len()) as f64 * dp.powi(3);
+    assert!(
+        (removed / submerged - 1.0).abs() < 0.1,
+        "the fluid gave up {removed} m^3 against the half hull's {submerged} m^3"
+    );
+    eprintln!("{} hull wall particles; fluid gave up {removed:.4e} m^3 of {submerged:.4e}", hull_walls.len());
+}
