@@ -27,10 +27,39 @@ fn free_surface_current_at_the_case_resolution() {
     check_current(&case_with("current_2d.ron", &[]), 0.003);
 }
 
+/// The 3D towing tank (issue 19): cases/current_3d.ron, U = 0.8 m/s over 0.5 m, 1 m between
+/// the planes, periodic across, at dp = 0.05 m (10 particles over the depth, as the 2D test),
+/// for three flow-through times after 2 s of start-up (the case's five behind `--ignored`).
+/// The depth and speed bounds are the 2D ones. Two differ, for reasons of the short tank: an
+/// inlet column is dp / L = 5% of a flow-through's mass here (1.25% in the 2D tank), so the
+/// fluxes over the last flow-through may differ by one column more than the 2D 1%; and the
+/// mean mass is bounded by the depth bound, dp / 4 over the depth (2.5%): the level, not the
+/// books, sets it.
+#[test]
+fn free_surface_current_in_3d_keeps_its_depth_flux_mass_and_speed() {
+    let case = case_with("current_3d.ron", &[("end_time", "5.75")]);
+    check_current_with(&case, 0.25 * case.dp / 0.5, 0.01 + case.dp / 1.0, 3);
+}
+
+/// The same for the case's five flow-through times (about 2 minutes on 2 cores).
+#[test]
+#[ignore]
+fn free_surface_current_in_3d_for_five_flow_through_times() {
+    let case = case_with("current_3d.ron", &[]);
+    check_current_with(&case, 0.25 * case.dp / 0.5, 0.01 + case.dp / 1.0, 5);
+}
+
 fn check_current(case: &Case, mass_bound: f64) {
+    check_current_with(case, mass_bound, 0.01, 5);
+}
+
+fn check_current_with(case: &Case, mass_bound: f64, flux_bound: f64, flow_throughs: u32) {
     let r = towing::run_current(case).expect("the current runs");
     eprintln!("{r:#?}");
-    assert!(case.end_time >= 2.0 + 5.0 * r.flow_through - 1e-9, "five flow-through times after start-up");
+    assert!(
+        case.end_time >= 2.0 + flow_throughs as f64 * r.flow_through - 1e-9,
+        "{flow_throughs} flow-through times after start-up"
+    );
     assert!(
         matches!(case.density_diffusion, sph_cases::case::DiffusionConfig::Fourtakas { .. }),
         "the current runs with density diffusion"
@@ -45,13 +74,15 @@ fn check_current(case: &Case, mass_bound: f64) {
     );
     let imbalance = (r.flux_in - r.flux_out).abs() / r.flux_in;
     assert!(
-        imbalance <= 0.01,
-        "flux in {} vs out {} kg/s/m: {:.2}%",
+        imbalance <= flux_bound,
+        "flux in {} vs out {} kg/s (2D: per metre): {:.2}%",
         r.flux_in,
         r.flux_out,
         100.0 * imbalance
     );
-    let expected = case.rho0 * r.speed * r.depth;
+    // 2D: per metre of span; 3D: over the width of the tank.
+    let width = if case.dimension == 3 { case.geometry.tank_max[1] - case.geometry.tank_min[1] } else { 1.0 };
+    let expected = case.rho0 * r.speed * r.depth * width;
     assert!((r.flux_in / expected - 1.0).abs() < 0.02, "inflow {} vs rho0 U d = {expected}", r.flux_in);
     assert!(
         r.mass_mean_deviation.abs() <= mass_bound,

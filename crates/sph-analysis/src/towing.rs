@@ -20,7 +20,7 @@ pub struct CurrentReport {
     pub stations: Vec<(Real, Real)>,
     /// Largest |mean depth - prescribed depth| over the stations, m.
     pub depth_error: Real,
-    /// Mean mass flux in and out over the last flow-through time, kg/s (per metre of span).
+    /// Mean mass flux in and out over the last flow-through time, kg/s (2D: per metre of span).
     pub flux_in: Real,
     /// See `flux_in`.
     pub flux_out: Real,
@@ -34,7 +34,8 @@ pub struct CurrentReport {
     /// start-up value (the mean removes the swing of one column of particles, dp / length of
     /// the mass, between an inlet column entering and an outlet column leaving).
     pub mass_mean_deviation: Real,
-    /// Mean horizontal velocity at mid-depth mid-tank over the last flow-through time, m/s.
+    /// Mean horizontal velocity at mid-depth mid-tank (3D: across the whole width) over the
+    /// last flow-through time, m/s.
     pub mid_velocity: Real,
     /// Particles created and removed.
     pub created: u64,
@@ -97,7 +98,13 @@ impl CurrentMeasure {
 
     /// Takes a sample of the state at `time` (s) with the open-boundary books since the start
     /// and the water level at each station, m (`levels`, in the order of the set-up's).
-    pub fn sample(&mut self, p: &ParticleSet<2>, time: Real, books: Exchange, levels: &[Real]) {
+    pub fn sample<const D: usize>(
+        &mut self,
+        p: &ParticleSet<D>,
+        time: Real,
+        books: Exchange,
+        levels: &[Real],
+    ) {
         let s = &self.setup;
         let mass = summary(p).mass;
         self.mass_deviation = self.mass_deviation.max((mass / self.mass_start - 1.0).abs());
@@ -117,9 +124,9 @@ impl CurrentMeasure {
 
     /// The report, from the final state at `time` with the books and steps of the run; `None`
     /// when no sample fell in the last flow-through time.
-    pub fn report(
+    pub fn report<const D: usize>(
         &self,
-        p: &ParticleSet<2>,
+        p: &ParticleSet<D>,
         time: Real,
         books: Exchange,
         steps: u64,

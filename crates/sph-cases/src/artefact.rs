@@ -84,7 +84,7 @@ pub fn with_boundary(case: &Case, model: BoundaryName) -> Case {
 }
 
 /// Steps `solver` until its time reaches `t` (s).
-pub fn advance(solver: &mut Solver<2>, t: Real) -> Result<(), CaseError> {
+pub fn advance<const D: usize>(solver: &mut Solver<D>, t: Real) -> Result<(), CaseError> {
     while solver.time() < t {
         solver.step()?;
     }

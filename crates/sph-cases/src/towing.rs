@@ -47,10 +47,18 @@ pub fn flow_through(case: &Case) -> Result<(Real, Real), CaseError> {
 /// Runs a free-surface current case (inlet, outlet, gauges along the tank) to its end time and
 /// measures it over the last flow-through time. `case.gauges` are the depth stations.
 pub fn run_current(case: &Case) -> Result<CurrentReport, CaseError> {
+    match case.dimension {
+        2 => current_in::<2>(case),
+        3 => current_in::<3>(case),
+        d => Err(CaseError::invalid("dimension", d, "2 or 3")),
+    }
+}
+
+fn current_in<const D: usize>(case: &Case) -> Result<CurrentReport, CaseError> {
     let (speed, flow_through) = flow_through(case)?;
     let (inlet, outlet) = zones(case)?;
-    let floor = case.geometry.tank_min[1];
-    let (mut solver, _) = build::solver::<2>(case)?;
+    let floor = case.geometry.tank_min[D - 1];
+    let (mut solver, _) = build::solver::<D>(case)?;
     let setup = CurrentSetup {
         speed,
         depth: inlet.level - floor,
