@@ -22,7 +22,7 @@
 //! across the wall vanishes at the surface; with free slip only the normal component is
 //! mirrored.
 
-use crate::interpolation::{interpolate, FluidView, Order};
+use crate::interpolation::{interpolate, FluidView, Order, SourceCells};
 use crate::{initialise_mirror_walls, wall_normals, BoundaryContext, BoundaryError, BoundaryModel, WallSlip};
 use rayon::prelude::*;
 use sph_core::{EquationOfState, FieldHandle, ParticleKind, ParticleSet, Real, Vector};
@@ -78,6 +78,12 @@ impl<const D: usize, K: Kernel<D>> BoundaryModel<D, K> for English2022 {
             };
             let vel = particles.velocities();
             let nb = particles.vector(normals);
+            // The fluid alone, in cells of the largest support ([`SourceCells`]); the list of
+            // all particles is the fallback should the sort fail (it cannot with the positions
+            // the step's own search has just sorted).
+            let radius = <K as Kernel<D>>::SUPPORT * particles.max_smoothing_length();
+            let mut sources = SourceCells::<D>::new();
+            let fluid_only = sources.update(&view, radius, ctx.search.periodicity()).is_ok();
             (0..view.kind.len())
                 .into_par_iter()
                 .with_min_len(512)
@@ -86,14 +92,19 @@ impl<const D: usize, K: Kernel<D>> BoundaryModel<D, K> for English2022 {
                         return (rho0, [0.0; 3]);
                     }
                     let ghost = view.position[b] + nb[b];
-                    let s =
-                        interpolate(&ctx.kernel, ctx.search, &view, &ghost, view.smoothing_length[b], |j| {
-                            let mut f = [view.density[j], 0.0, 0.0, 0.0];
-                            for k in 0..D {
-                                f[k + 1] = vel[j][k];
-                            }
-                            f
-                        });
+                    let fields = |j: usize| {
+                        let mut f = [view.density[j], 0.0, 0.0, 0.0];
+                        for k in 0..D {
+                            f[k + 1] = vel[j][k];
+                        }
+                        f
+                    };
+                    let h = view.smoothing_length[b];
+                    let s = if fluid_only {
+                        interpolate(&ctx.kernel, &sources, &view, &ghost, h, fields)
+                    } else {
+                        interpolate(&ctx.kernel, ctx.search, &view, &ghost, h, fields)
+                    };
                     let rho = match s.order {
                         Order::First => s.value[0] - nb[b].dot(&s.gradient[0]),
                         Order::Shepard => s.value[0],

@@ -81,13 +81,90 @@ pub struct Interpolated<const D: usize, const F: usize> {
     pub shepard: Real,
 }
 
+/// Where an interpolation finds the source particles around a point.
+pub trait SourceSearch<const D: usize> {
+    /// Calls `f(j, x - x_j, |x - x_j|^2)` for the source particles j of `view` (index into
+    /// the view's columns) within the search radius of `x`, and possibly for others, which
+    /// the interpolation skips.
+    fn for_each_source_within(
+        &self,
+        view: &FluidView<'_, D>,
+        x: &Vector<D>,
+        f: impl FnMut(usize, Vector<D>, Real),
+    );
+}
+
+/// A cell list of every particle: the interpolation visits walls too and skips them.
+impl<const D: usize> SourceSearch<D> for CellList<D> {
+    #[inline]
+    fn for_each_source_within(
+        &self,
+        view: &FluidView<'_, D>,
+        x: &Vector<D>,
+        f: impl FnMut(usize, Vector<D>, Real),
+    ) {
+        self.for_each_within(view.position, x, f);
+    }
+}
+
+/// A cell list of the source particles alone, with a radius of the kernel support of the
+/// largest smoothing length and no skin: for the many interpolations of a step (the ghost node
+/// of every mDBC wall particle) it visits no wall particle. In 3D the walls outnumber the fluid
+/// and the skin widens the cells by a third of their volume, so a query of the cell list of
+/// all particles at the Verlet radius looks at several times as many candidates.
+#[derive(Debug, Clone, Default)]
+pub struct SourceCells<const D: usize> {
+    cells: CellList<D>,
+    positions: Vec<Vector<D>>,
+    index: Vec<u32>,
+}
+
+impl<const D: usize> SourceCells<D> {
+    /// An empty list; [`SourceCells::update`] fills it.
+    pub fn new() -> Self {
+        Self { cells: CellList::new(), positions: Vec::new(), index: Vec::new() }
+    }
+
+    /// Takes the source particles of `view` in index order and sorts them into cells of
+    /// `radius` (m) with `periodicity`.
+    pub fn update(
+        &mut self,
+        view: &FluidView<'_, D>,
+        radius: Real,
+        periodicity: sph_core::Periodicity<D>,
+    ) -> Result<(), sph_neighbours::NeighbourError> {
+        self.positions.clear();
+        self.index.clear();
+        for (j, x) in view.position.iter().enumerate() {
+            if view.is_source(j) {
+                self.positions.push(*x);
+                self.index.push(j as u32);
+            }
+        }
+        self.cells.set_periodicity(periodicity);
+        self.cells.update(&self.positions, radius)
+    }
+}
+
+impl<const D: usize> SourceSearch<D> for SourceCells<D> {
+    #[inline]
+    fn for_each_source_within(
+        &self,
+        _view: &FluidView<'_, D>,
+        x: &Vector<D>,
+        mut f: impl FnMut(usize, Vector<D>, Real),
+    ) {
+        self.cells.for_each_within(&self.positions, x, |c, r, r2| f(self.index[c] as usize, r, r2));
+    }
+}
+
 /// Interpolates `F` fluid fields at `x` with smoothing length `h` (the pair value
 /// (h + h_j)/2 is used for each particle j). `fields(j)` gives the field values of particle j.
 /// `search` must hold the current positions within its radius (its radius must cover the
-/// kernel support at `x`).
-pub fn interpolate<const D: usize, const F: usize, K: Kernel<D>>(
+/// kernel support at `x`): a [`CellList`] of all particles or the [`SourceCells`].
+pub fn interpolate<const D: usize, const F: usize, K: Kernel<D>, S: SourceSearch<D>>(
     kernel: &K,
-    search: &CellList<D>,
+    search: &S,
     view: &FluidView<'_, D>,
     x: &Vector<D>,
     h: Real,
@@ -98,7 +175,7 @@ pub fn interpolate<const D: usize, const F: usize, K: Kernel<D>>(
     let mut b = [[0.0; 4]; F];
     let n = D + 1;
     let kappa = K::SUPPORT;
-    search.for_each_within(view.position, x, |j, r, r2| {
+    search.for_each_source_within(view, x, |j, r, r2| {
         if !view.is_source(j) {
             return;
         }

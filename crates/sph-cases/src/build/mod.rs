@@ -239,6 +239,9 @@ fn solid_walls<const D: usize>(
     solids: &[Solid],
 ) -> Vec<(Vector<D>, Vector<D>, Real, Real, Real)> {
     let geo = &case.geometry;
+    if D != 3 || solids.is_empty() {
+        return Vec::new();
+    }
     let spacings = refine::body_wall_spacings(case);
     let (lo, hi) = (to_vector::<3>(&geo.tank_min), to_vector::<3>(&geo.tank_max));
     let open_top = !geo.closed_top;
