@@ -29,13 +29,18 @@ pub struct Gauge<'a> {
     pub step: Real,
 }
 
-/// The fluid particles within reach of the vertical through `at`, as (height, horizontal
-/// distance squared, volume, smoothing length), sorted by height.
-fn column<const D: usize, K: Kernel<D>>(p: &ParticleSet<D>, at: &[Real]) -> Vec<(Real, Real, Real, Real)> {
+/// The fluid particles (or, with `walls`, the wall particles) within reach of the vertical
+/// through `at`, as (height, horizontal distance squared, volume, smoothing length), sorted by
+/// height.
+fn column<const D: usize, K: Kernel<D>>(
+    p: &ParticleSet<D>,
+    at: &[Real],
+    walls: bool,
+) -> Vec<(Real, Real, Real, Real)> {
     let (pos, kind, m, rho, hs) =
         (p.positions(), p.kinds(), p.masses(), p.densities(), p.smoothing_lengths());
     let mut out: Vec<(Real, Real, Real, Real)> = (0..p.len())
-        .filter(|&i| kind[i] != ParticleKind::Boundary)
+        .filter(|&i| (kind[i] == ParticleKind::Boundary) == walls)
         .filter_map(|i| {
             let r2: Real = (0..D - 1).map(|c| (pos[i][c] - at[c]).powi(2)).sum();
             let reach = K::SUPPORT * hs[i];
@@ -67,19 +72,49 @@ fn fraction<const D: usize, K: Kernel<D>>(
 /// first falls below 1/2, scanning up from dp/2 above the floor (see the module docs); 0
 /// where there is no water at the gauge.
 pub fn water_level<const D: usize, K: Kernel<D>>(p: &ParticleSet<D>, kernel: &K, gauge: &Gauge<'_>) -> Real {
-    let column = column::<D, K>(p, gauge.at);
+    let column = column::<D, K>(p, gauge.at, false);
     let Some(top) = column.last().map(|c| c.0) else { return 0.0 };
     let h_max = column.iter().map(|c| c.3).fold(0.0, Real::max);
+    scan(gauge, top + K::SUPPORT * h_max, |z| fraction(kernel, &column, h_max, z))
+}
+
+/// Water level above the floor at a gauge beside a wall (within the kernel's support of it:
+/// a hull's side), m. A wall cuts the support of the points near it, so the plain fluid
+/// fraction of [`water_level`] reads less than 1 in the water there and crosses 1/2 below the
+/// surface. Here the fraction is taken of the part of the support the wall leaves free:
+/// phi_f / (1 - phi_w), with phi_w the same kernel sum over the wall particles. On the shared
+/// lattice phi_f + phi_w is the lattice sum, 1, in the water beside the wall, so the corrected
+/// fraction is 1 there, 1/2 at a flat surface along the wall and 0 in air; the wall's part is
+/// capped at 0.9 (points that deep in a wall are not the gauge's).
+pub fn water_level_beside_walls<const D: usize, K: Kernel<D>>(
+    p: &ParticleSet<D>,
+    kernel: &K,
+    gauge: &Gauge<'_>,
+) -> Real {
+    let fluid = column::<D, K>(p, gauge.at, false);
+    let walls = column::<D, K>(p, gauge.at, true);
+    let Some(top) = fluid.last().map(|c| c.0) else { return 0.0 };
+    let h_max = fluid.iter().chain(&walls).map(|c| c.3).fold(0.0, Real::max);
+    scan(gauge, top + K::SUPPORT * h_max, |z| {
+        let free = 1.0 - fraction(kernel, &walls, h_max, z).min(0.9);
+        fraction(kernel, &fluid, h_max, z) / free
+    })
+}
+
+/// The scan of a gauge up its vertical from dp/2 above the floor: the height above the floor
+/// where `phi` first falls below 1/2, interpolated between the two points around the crossing
+/// (0 where it starts below 1/2). `reach` is the highest fluid particle plus the support:
+/// above it the fraction is zero, so the scan ends there.
+fn scan(gauge: &Gauge<'_>, reach: Real, phi_at: impl Fn(Real) -> Real) -> Real {
     let step = gauge.step.max(1e-6 * gauge.dp);
     let start = gauge.floor + 0.5 * gauge.dp;
-    let (mut z, mut phi) = (start, fraction(kernel, &column, h_max, start));
+    let (mut z, mut phi) = (start, phi_at(start));
     if phi < 0.5 {
         return 0.0;
     }
-    // Above the highest particle plus the support the fraction is zero, so the scan ends.
-    let end = top + K::SUPPORT * h_max + step;
+    let end = reach + step;
     while z < end {
-        let (z1, phi1) = (z + step, fraction(kernel, &column, h_max, z + step));
+        let (z1, phi1) = (z + step, phi_at(z + step));
         if phi1 < 0.5 {
             let level = z + step * (phi - 0.5) / (phi - phi1);
             return level - gauge.floor;
@@ -155,6 +190,57 @@ mod tests {
         let level = water_level(&p3, &WendlandC2, &g);
         eprintln!("3D depth 0.15 m: level {level:.6} m, {:+.4} dp", (level - 0.15) / dp);
         assert!((level - 0.15).abs() < 0.1 * dp, "3D level {level}");
+    }
+
+    /// Still water 0.1 m deep against a vertical wall (three layers at x < 0, rising to 0.2 m),
+    /// 2D: a gauge 1.5 dp or 0.5 dp from the wall reads the depth within dp/10 with the wall's
+    /// part of the support taken out, where the plain fluid fraction reads it 0.2 dp low at
+    /// 0.5 dp (the wall cuts the support, so the plain fraction crosses 1/2 below the surface).
+    #[test]
+    fn a_gauge_beside_a_wall_reads_the_depth_when_the_wall_is_taken_out() {
+        let dp = 0.01;
+        let (depth, wall_top) = (0.1, 0.2);
+        let mut p = ParticleSet::<2>::new();
+        for i in -3..30 {
+            let x = (i as Real + 0.5) * dp;
+            for j in -3..20 {
+                let z = (j as Real + 0.5) * dp;
+                if i < 0 || j < 0 {
+                    if z < wall_top {
+                        push(&mut p, Vector::<2>::new(x, z), dp, ParticleKind::Boundary);
+                    }
+                } else if z < depth {
+                    push(&mut p, Vector::<2>::new(x, z), dp, ParticleKind::Fluid);
+                }
+            }
+        }
+        for off in [0.5, 1.5] {
+            let at = [off * dp];
+            let g = Gauge { at: &at, floor: 0.0, dp, step: dp / 10.0 };
+            let (plain, corrected) =
+                (water_level(&p, &WendlandC2, &g), water_level_beside_walls(&p, &WendlandC2, &g));
+            eprintln!(
+                "{off} dp from the wall: plain {:+.3} dp, corrected {:+.3} dp",
+                (plain - depth) / dp,
+                (corrected - depth) / dp
+            );
+            assert!(
+                (corrected - depth).abs() < 0.1 * dp,
+                "{off} dp off the wall: corrected level {corrected}"
+            );
+            // At 0.5 dp the wall takes a third of the support and the plain level reads 0.2 dp
+            // low; at 1.5 dp (h = 1.3 dp here) it takes a few per cent and both read the depth.
+            if off < 1.0 {
+                assert!(
+                    depth - plain > 0.1 * dp,
+                    "{off} dp off the wall: the plain level {plain} is not cut"
+                );
+            }
+        }
+        // Away from every wall the two agree.
+        let g = Gauge { at: &[0.25], floor: 0.0, dp, step: dp / 10.0 };
+        let (a, b) = (water_level(&p, &WendlandC2, &g), water_level_beside_walls(&p, &WendlandC2, &g));
+        assert!((a - b).abs() < 1e-3 * dp && (a - depth).abs() < 0.1 * dp, "{a} vs {b}");
     }
 
     /// A jet detached from the column, above the gauge, is not water height; no water reads 0.

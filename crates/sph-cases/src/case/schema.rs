@@ -698,6 +698,11 @@ pub struct Gauge {
     /// default dp/10). The level is interpolated between points, so it is finer than this.
     #[serde(default)]
     pub step: Option<Real>,
+    /// Whether the gauge stands beside a wall (within the kernel's support of a hull's side):
+    /// its fluid fraction is then taken of the part of the support the wall leaves free
+    /// (`sph_analysis::gauge::water_level_beside_walls`); default false.
+    #[serde(default)]
+    pub beside_walls: bool,
 }
 
 impl Gauge {

@@ -4,7 +4,7 @@
 use super::observer::{state_error, state_key, Ending, Findings, Observer, Start};
 use crate::case::{Case, Gauge, KernelName};
 use crate::CaseError;
-use sph_analysis::gauge::{self, water_level};
+use sph_analysis::gauge::{self, water_level, water_level_beside_walls};
 use sph_core::{ParticleKind, ParticleSet, Real, State};
 use sph_io::{scatter_field_plot, write_vtu, CsvWriter, PvdSeries};
 use sph_kernels::{CubicSpline, QuinticSpline, WendlandC2};
@@ -72,7 +72,7 @@ impl<const D: usize> Observer<D> for Snapshots {
 }
 
 /// The water level above the floor at `gauge`, m, with the case's kernel
-/// ([`sph_analysis::gauge::water_level`]).
+/// ([`sph_analysis::gauge::water_level`], or `water_level_beside_walls` for a gauge beside a wall).
 pub fn gauge_level<const D: usize>(case: &Case, p: &ParticleSet<D>, gauge: &Gauge) -> Real {
     let g = gauge::Gauge {
         at: &gauge.position,
@@ -80,10 +80,13 @@ pub fn gauge_level<const D: usize>(case: &Case, p: &ParticleSet<D>, gauge: &Gaug
         dp: case.dp,
         step: gauge.step(case.dp),
     };
-    match case.kernel {
-        KernelName::CubicSpline => water_level(p, &CubicSpline, &g),
-        KernelName::WendlandC2 => water_level(p, &WendlandC2, &g),
-        KernelName::QuinticSpline => water_level(p, &QuinticSpline, &g),
+    match (case.kernel, gauge.beside_walls) {
+        (KernelName::CubicSpline, false) => water_level(p, &CubicSpline, &g),
+        (KernelName::WendlandC2, false) => water_level(p, &WendlandC2, &g),
+        (KernelName::QuinticSpline, false) => water_level(p, &QuinticSpline, &g),
+        (KernelName::CubicSpline, true) => water_level_beside_walls(p, &CubicSpline, &g),
+        (KernelName::WendlandC2, true) => water_level_beside_walls(p, &WendlandC2, &g),
+        (KernelName::QuinticSpline, true) => water_level_beside_walls(p, &QuinticSpline, &g),
     }
 }
 
