@@ -225,6 +225,22 @@ fn bodies_are_checked() {
         &refused(&hull("0.08", "-0.02", "[0.05, 0.05, 0.05]")),
         &["`geometry.bodies[0].beam`", "-0.02"],
     );
+    // An STL body: its file must be there and hold a closed mesh; 3D only.
+    let t = with3("Stl(file: \"no/such/hull.stl\")");
+    assert_names(&refused(&t), &["`geometry.bodies[0].file`", "no/such/hull.stl"]);
+    let t = with("Stl(file: \"hull.stl\")");
+    assert_names(&refused(&t), &["`geometry.bodies[0]`", "Stl", "3D only"]);
+    let dir = std::env::temp_dir().join(format!("naval-sph-bad-stl-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let open = dir.join("open.stl");
+    let mesh = sph_io::TriangleMesh {
+        vertices: vec![[0.04, 0.04, 0.02], [0.06, 0.04, 0.02], [0.05, 0.06, 0.02], [0.05, 0.05, 0.04]],
+        triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2]],
+    };
+    sph_io::write_stl(&open, &mesh).unwrap();
+    let t = with3(&format!("Stl(file: {:?})", open.display().to_string()));
+    assert_names(&refused(&t), &["`geometry.bodies[0].file`", "open.stl", "invalid mesh"]);
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 fn current() -> String {

@@ -173,3 +173,52 @@ fn a_half_wigley_hull_is_laid_on_the_fluid_lattice() {
     );
     eprintln!("{} hull wall particles; fluid gave up {removed:.4e} m^3 of {submerged:.4e}", hull_walls.len());
 }
+
+/// An STL of the Wigley hull written by the project (a 400 x 40 triangulation, single
+/// precision as STL has it) and read back gives the wall particles of the analytic hull: at
+/// the case's dp = 0.05 m and three layers, the same lattice points but those within the
+/// triangulation's error of the surface (a point that close may fall on either side), and
+/// every shared point's mirror vector within dp/10 of the analytic one (issue 19).
+#[test]
+fn an_stl_of_the_wigley_hull_gives_the_analytic_walls() {
+    use sph_core::Vector;
+    use sph_geometry::{solid_particles, MeshSolid, Shape3, Wigley};
+    let hull = Wigley::new(2.5, 0.25, 0.15625, 0.1, Vector::<3>::new(2.5, 0.0, 0.6)).unwrap();
+    let (vertices, triangles) = hull.triangulate(400, 40);
+    let dir = std::env::temp_dir().join(format!("naval-sph-stl-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("wigley.stl");
+    sph_io::write_stl(&path, &sph_io::TriangleMesh { vertices, triangles }).unwrap();
+    let read = sph_io::read_stl(&path).unwrap();
+    let mesh = MeshSolid::new(&read.vertices, &read.triangles, "wigley.stl").unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    let (dp, origin) = (0.05, Vector::<3>::new(-0.25, 0.0, 0.0));
+    let exact = solid_particles(&hull, &origin, dp, 3);
+    let meshed = solid_particles(&mesh, &origin, dp, 3);
+    // The triangulation's error: the cut corner cells of the keel, one cell long (L/400).
+    let tolerance = 2.5 / 400.0;
+    let key = |x: &Vector<3>| [x.x, x.y, x.z].map(|c| ((c - 0.025) / dp).round() as i64);
+    let meshed_at: std::collections::HashMap<[i64; 3], Vector<3>> =
+        meshed.iter().map(|(x, m)| (key(x), *m)).collect();
+    let exact_keys: std::collections::HashSet<[i64; 3]> = exact.iter().map(|(x, _)| key(x)).collect();
+    let mut shared = 0;
+    for (x, m) in &exact {
+        match meshed_at.get(&key(x)) {
+            Some(mm) => {
+                shared += 1;
+                assert!((m - mm).norm() < 0.1 * dp, "{x:?}: mirror {m:?} analytic, {mm:?} from the STL");
+            }
+            None => assert!(
+                hull.signed_distance(x).abs() < tolerance,
+                "{x:?} is a wall particle of the analytic hull only"
+            ),
+        }
+    }
+    for (x, _) in &meshed {
+        if !exact_keys.contains(&key(x)) {
+            assert!(hull.signed_distance(x).abs() < tolerance, "{x:?} is a wall particle of the STL only");
+        }
+    }
+    eprintln!("{} analytic and {} STL wall particles, {shared} shared", exact.len(), meshed.len());
+    assert!(shared as f64 >= 0.99 * exact.len() as f64);
+}

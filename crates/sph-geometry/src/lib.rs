@@ -10,8 +10,9 @@
 //! - [`body_particles`]: the wall particles of a body, in layers at depths (k + 1/2) dp;
 //! - [`polygon_signed_distance`] and [`polygon_area`] for closed polygons;
 //! - [`Shape3`]: a closed 3D body, implemented by [`Sphere`], [`Cuboid`] and the analytic
-//!   [`Wigley`] hull; [`solid_particles`]: its wall layers on the fluid's lattice, with mirror
-//!   vectors.
+//!   [`Wigley`] hull, and by [`MeshSolid`], a closed triangle mesh (an STL hull; distance and
+//!   inside test by `parry3d-f64`); [`solid_particles`]: its wall layers on the fluid's
+//!   lattice, with mirror vectors.
 //!
 //! All lengths are in metres, angles in degrees where the name says so.
 #![deny(missing_docs)]
@@ -19,6 +20,7 @@
 mod body_layers;
 mod circle;
 pub mod lattice;
+mod mesh;
 mod naca4;
 mod polygon;
 mod shape;
@@ -28,6 +30,7 @@ mod wigley;
 pub use body_layers::{body_particle_estimate, body_particles};
 pub use circle::Circle;
 pub use lattice::{box_body, box_points, fill_box, tank_wall_count, tank_walls};
+pub use mesh::MeshSolid;
 pub use naca4::Naca4;
 pub use polygon::{polygon_area, polygon_signed_distance};
 pub use shape::{Shape2, SurfaceSample};

@@ -169,3 +169,33 @@ fn the_wigley_hull_holds_its_volume_on_the_lattice() {
         assert!((hull.signed_distance(&(x + mirror)) + hull.signed_distance(x)).abs() < 1e-6 * l);
     }
 }
+
+/// The triangulated Wigley hull as a [`MeshSolid`] (parry's distance and inside test) is the
+/// analytic hull to the triangulation's sag: its volume within 0.1%, and for points around the
+/// hull the same sign and a distance within 1e-4 L (the sag of a 200 x 40 grid is below 2e-5 m
+/// at this size; parry's projection is exact for the triangles), but near the two corners of
+/// the keel, where the triangulation cuts the corner cell. A surface turned inside out or left
+/// open is refused.
+#[test]
+fn the_triangulated_wigley_hull_is_the_analytic_one() {
+    let hull = wigley();
+    let (l, _, _) = hull.dimensions();
+    let (vertices, triangles) = hull.triangulate(200, 40);
+    let mesh = MeshSolid::new(&vertices, &triangles, "wigley.stl").unwrap();
+    assert!((mesh.volume() / hull.volume() - 1.0).abs() < 1e-3, "{} vs {}", mesh.volume(), hull.volume());
+    let (lo, hi) = hull.bounds();
+    let mut rng = Lcg(3);
+    for _ in 0..400 {
+        let x = Vector::<3>::from_fn(|k, _| lo[k] - 0.03 + (hi[k] - lo[k] + 0.06) * rng.next());
+        let (a, b) = (hull.signed_distance(&x), mesh.signed_distance(&x));
+        // Where the stem or the stern post meets the keel the corner cell's diagonal cuts the
+        // corner (a cell is L/200 long): there the bound is the cell's length.
+        let near_corner = (x.x - 3.0).abs() > 0.5 * l - 0.05 && x.z < 0.6 - 0.15625 + 0.05;
+        let bound = if near_corner { l / 200.0 } else { 1e-4 * l };
+        assert!(a.signum() == b.signum() && (a - b).abs() < bound, "{x:?}: analytic {a}, mesh {b}");
+    }
+    let flipped: Vec<[u32; 3]> = triangles.iter().map(|t| [t[0], t[2], t[1]]).collect();
+    assert!(MeshSolid::new(&vertices, &flipped, "inside-out").unwrap_err().to_string().contains("volume"));
+    let open = &triangles[..triangles.len() - 10];
+    assert!(MeshSolid::new(&vertices, open, "open").is_err());
+}

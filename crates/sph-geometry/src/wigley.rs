@@ -209,3 +209,70 @@ impl Wigley {
         (self.length, self.beam, self.draft)
     }
 }
+
+impl Wigley {
+    /// A closed triangulation of the hull (vertices in m, triangles counter-clockwise seen from
+    /// outside): both sides on a grid of `nu` intervals along the length and `nw` below the
+    /// waterline (and as many above it as keep the vertical spacing, at least one), joined
+    /// along the stem, stern post and keel where the half-breadth vanishes, and closed by the
+    /// deck. The vertices lie on the surface, so the chord error is the sag of the grid, about
+    /// B / (2 nu^2) along the length and B / (8 nw^2) down the section.
+    pub fn triangulate(&self, nu: usize, nw: usize) -> (Vec<[Real; 3]>, Vec<[u32; 3]>) {
+        let (nu, nw) = (nu.max(2), nw.max(1));
+        let above = ((self.freeboard / (self.draft / nw as Real)).ceil() as usize).max(1);
+        let ws: Vec<Real> = (0..=nw)
+            .map(|k| -self.draft + self.draft * k as Real / nw as Real)
+            .chain((1..=above).map(|k| self.freeboard * k as Real / above as Real))
+            .collect();
+        let us: Vec<Real> =
+            (0..=nu).map(|i| -0.5 * self.length + self.length * i as Real / nu as Real).collect();
+        let rows = ws.len();
+        let mut vertices: Vec<[Real; 3]> = Vec::new();
+        let m = self.midship;
+        // The starboard (+y) side; then the port side, whose vertices on the stem, stern post
+        // and keel are the starboard ones.
+        for &u in &us {
+            for &w in &ws {
+                vertices.push([m.x + u, m.y + self.half_breadth(u, w), m.z + w]);
+            }
+        }
+        let plus = |i: usize, k: usize| (i * rows + k) as u32;
+        let mut port = vec![0u32; us.len() * rows];
+        for (i, &u) in us.iter().enumerate() {
+            for (k, &w) in ws.iter().enumerate() {
+                port[i * rows + k] = if i == 0 || i == nu || k == 0 {
+                    plus(i, k)
+                } else {
+                    vertices.push([m.x + u, m.y - self.half_breadth(u, w), m.z + w]);
+                    (vertices.len() - 1) as u32
+                };
+            }
+        }
+        let minus = |i: usize, k: usize| port[i * rows + k];
+        // A triangle whose corners all lie on the centre plane (the corner cells where the
+        // stem or stern post meets the keel) would be a fin of zero thickness, the same
+        // triangle on both sides: it is left out, and the diagonal closes the corner.
+        let on_plane = |i: usize, k: usize| i == 0 || i == nu || k == 0;
+        let mut triangles = Vec::new();
+        let mut push = |t: [u32; 3], corners: [(usize, usize); 3]| {
+            let distinct = t[0] != t[1] && t[1] != t[2] && t[0] != t[2];
+            if distinct && !corners.iter().all(|&(i, k)| on_plane(i, k)) {
+                triangles.push(t);
+            }
+        };
+        for i in 0..nu {
+            for k in 0..rows - 1 {
+                let (a, b, c, d) = ((i, k), (i, k + 1), (i + 1, k), (i + 1, k + 1));
+                push([plus(i, k), plus(i, k + 1), plus(i + 1, k)], [a, b, c]);
+                push([plus(i + 1, k), plus(i, k + 1), plus(i + 1, k + 1)], [c, b, d]);
+                push([minus(i, k), minus(i + 1, k), minus(i, k + 1)], [a, c, b]);
+                push([minus(i + 1, k), minus(i + 1, k + 1), minus(i, k + 1)], [c, d, b]);
+            }
+            let top = rows - 1;
+            let deck = [(usize::MAX, usize::MAX); 3];
+            push([plus(i, top), minus(i + 1, top), plus(i + 1, top)], deck);
+            push([plus(i, top), minus(i, top), minus(i + 1, top)], deck);
+        }
+        (vertices, triangles)
+    }
+}

@@ -7,6 +7,7 @@
 //! - [`CsvWriter`] writes numeric time series; [`CsvTable`] reads any numeric CSV (reference
 //!   data with `#` comment lines, or what a run wrote) with the `csv` crate, columns looked up
 //!   by name.
+//! - [`read_stl`] and [`write_stl`]: triangulated surfaces (hulls) through `stl_io`.
 //! - [`line_plot`], [`scatter_field_plot`] and [`bar_chart`] draw 1000 x 700 PNGs with an
 //!   embedded font, so they need no system fonts.
 //! - [`write_checkpoint`] and [`read_checkpoint`]: a run's saved state (`sph_core::State`)
@@ -24,6 +25,7 @@ mod checkpoint;
 mod csv;
 mod plot;
 pub mod ron_path;
+mod stl;
 mod vtu;
 mod vtu_read;
 
@@ -35,6 +37,7 @@ pub use checkpoint::{
 pub use plot::{
     bar_chart, line_plot, scatter_field_plot, BarPanel, Series, SeriesStyle, PLOT_HEIGHT, PLOT_WIDTH,
 };
+pub use stl::{read_stl, write_stl, TriangleMesh};
 pub use vtu::{write_vtu, PvdSeries};
 pub use vtu_read::{read_pvd, read_vtu, VtuFile};
 

@@ -95,34 +95,7 @@ pub fn particles<const D: usize>(
     let shapes = if D == 2 { case.body_shapes()? } else { Vec::new() };
     let boxes = box_corners::<D>(case);
     let solids = curved_solids(case)?;
-    let spacings = refine::body_wall_spacings(case);
-    let tank_origin = to_vector::<D>(&case.geometry.tank_min);
-    // A curved solid's walls are the lattice points inside it ([`solid_walls`]): a fluid point
-    // of the same lattice outside it is at least dp from every one, and the two partition
-    // the lattice, so the fluid keeps every point outside (a clearance of dp/2 would leave a
-    // shell half a cell thick empty and make the body look larger). Off that lattice, or
-    // beside a finer wall, the clearance is dp/2.
-    let clearance = |x: &Vector<D>, b: usize| {
-        let on_lattice = (0..D).all(|k| {
-            let f = (x[k] - tank_origin[k]) / dp - 0.5;
-            (f - f.round()).abs() < 1e-6
-        });
-        if on_lattice && spacings[b] == dp {
-            0.0
-        } else {
-            0.5 * dp
-        }
-    };
-    let in_body = |x: &Vector<D>| {
-        if D == 2 {
-            let x2 = Vector::<2>::new(x[0], x[1]);
-            shapes.iter().any(|s| s.signed_distance(&x2) < 0.5 * dp)
-        } else {
-            let x3 = Vector::<3>::from_fn(|k, _| x[k]);
-            boxes.iter().any(|(_, lo, hi)| (0..D).all(|k| x[k] > lo[k] - 0.5 * dp && x[k] < hi[k] + 0.5 * dp))
-                || solids.iter().any(|(b, s)| s.signed_distance(&x3) < clearance(x, *b))
-        }
-    };
+    let in_body = |x: &Vector<D>| in_a_body(case, &shapes, &boxes, &solids, x);
     for block in &geo.fluid {
         let (lo, hi) = (to_vector::<D>(&block.min), to_vector::<D>(&block.max));
         let velocity = block.velocity.as_deref().map_or(Vector::<D>::zeros(), to_vector::<D>);
@@ -210,6 +183,42 @@ fn box_corners<const D: usize>(case: &Case) -> Vec<(usize, Vector<D>, Vector<D>)
             _ => None,
         })
         .collect()
+}
+
+/// Whether the fluid's lattice point `x` is taken by a body: within dp/2 of a 2D outline or a
+/// box, or inside a curved solid. A curved solid's walls are the lattice points inside it
+/// ([`solid_walls`]): a fluid point of the same lattice outside it is at least dp from every
+/// one, and the two partition the lattice, so the fluid keeps every point outside (a clearance
+/// of dp/2 would leave a shell half a cell thick empty and make the body look larger). Off that
+/// lattice, or beside a finer wall, the clearance is dp/2.
+fn in_a_body<const D: usize>(
+    case: &Case,
+    shapes: &[Box<dyn Shape2>],
+    boxes: &[(usize, Vector<D>, Vector<D>)],
+    solids: &[Solid],
+    x: &Vector<D>,
+) -> bool {
+    let dp = case.dp;
+    if D == 2 {
+        let x2 = Vector::<2>::new(x[0], x[1]);
+        return shapes.iter().any(|s| s.signed_distance(&x2) < 0.5 * dp);
+    }
+    if boxes.iter().any(|(_, lo, hi)| (0..D).all(|k| x[k] > lo[k] - 0.5 * dp && x[k] < hi[k] + 0.5 * dp)) {
+        return true;
+    }
+    if solids.is_empty() {
+        return false;
+    }
+    let spacings = refine::body_wall_spacings(case);
+    let on_lattice = (0..D).all(|k| {
+        let f = (x[k] - case.geometry.tank_min[k]) / dp - 0.5;
+        (f - f.round()).abs() < 1e-6
+    });
+    let x3 = Vector::<3>::from_fn(|k, _| x[k]);
+    solids.iter().any(|(b, s)| {
+        let clearance = if on_lattice && spacings[*b] == dp { 0.0 } else { 0.5 * dp };
+        s.signed_distance(&x3) < clearance
+    })
 }
 
 /// A curved 3D body with its index in `geometry.bodies`.

@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 use sph_core::Real;
-use sph_geometry::{Circle, Cuboid, GeometryError, Naca4, Shape2, Shape3, Sphere, Wigley};
+use sph_geometry::{Circle, Cuboid, GeometryError, MeshSolid, Naca4, Shape2, Shape3, Sphere, Wigley};
 use sph_kernels::{CubicSpline, Kernel, QuinticSpline, WendlandC2};
 
 /// A case file.
@@ -453,6 +453,13 @@ pub enum BodyConfig {
         /// Midship on the centre plane at the design waterline, m.
         midship: Vec<Real>,
     },
+    /// A closed triangulated body (3D only) from an STL file (binary or ASCII, coordinates in
+    /// m, triangles counter-clockwise seen from outside), e.g. a hull from a CAD tool; the
+    /// path is relative to the working directory.
+    Stl {
+        /// The STL file.
+        file: String,
+    },
 }
 
 impl BodyConfig {
@@ -473,7 +480,10 @@ impl BodyConfig {
             BodyConfig::Naca { code, chord, angle_of_attack, pivot, pivot_chord_fraction } => Box::new(
                 Naca4::new(code, *chord, *angle_of_attack, point("pivot", pivot)?, *pivot_chord_fraction)?,
             ),
-            BodyConfig::Box { .. } | BodyConfig::Sphere { .. } | BodyConfig::Wigley { .. } => {
+            BodyConfig::Box { .. }
+            | BodyConfig::Sphere { .. }
+            | BodyConfig::Wigley { .. }
+            | BodyConfig::Stl { .. } => {
                 return Err(GeometryError::InvalidShape(format!(
                     "a {} body is a 3D solid and has no 2D outline",
                     self.kind_name()
@@ -502,6 +512,11 @@ impl BodyConfig {
             BodyConfig::Wigley { length, beam, draft, freeboard, midship } => {
                 Box::new(Wigley::new(*length, *beam, *draft, *freeboard, point("midship", midship)?)?)
             }
+            BodyConfig::Stl { file } => {
+                let path = std::path::Path::new(file);
+                let mesh = sph_io::read_stl(path).map_err(|e| GeometryError::InvalidShape(e.to_string()))?;
+                Box::new(MeshSolid::new(&mesh.vertices, &mesh.triangles, file)?)
+            }
             BodyConfig::Cylinder { .. } | BodyConfig::Naca { .. } => {
                 return Err(GeometryError::InvalidShape(format!(
                     "a {} body is a 2D outline and has no 3D solid",
@@ -519,12 +534,19 @@ impl BodyConfig {
             BodyConfig::Box { .. } => "Box",
             BodyConfig::Sphere { .. } => "Sphere",
             BodyConfig::Wigley { .. } => "Wigley",
+            BodyConfig::Stl { .. } => "Stl",
         }
     }
 
-    /// Whether the body is a 3D solid (Box, Sphere, Wigley).
+    /// Whether the body is a 3D solid (Box, Sphere, Wigley, Stl).
     pub fn is_solid(&self) -> bool {
-        matches!(self, BodyConfig::Box { .. } | BodyConfig::Sphere { .. } | BodyConfig::Wigley { .. })
+        matches!(
+            self,
+            BodyConfig::Box { .. }
+                | BodyConfig::Sphere { .. }
+                | BodyConfig::Wigley { .. }
+                | BodyConfig::Stl { .. }
+        )
     }
 
     /// The point about which the body's moment is taken: a cylinder's centre, a foil's pivot,
@@ -536,11 +558,17 @@ impl BodyConfig {
             BodyConfig::Box { min, max } => min.iter().zip(max).map(|(a, b)| 0.5 * (a + b)).collect(),
             BodyConfig::Sphere { centre, .. } => centre.clone(),
             BodyConfig::Wigley { midship, .. } => midship.clone(),
+            // The centre of the mesh's bounds (the case validation has read the file).
+            BodyConfig::Stl { .. } => self.solid().map_or(vec![0.0; 3], |s| {
+                let (lo, hi) = s.bounds();
+                (0..3).map(|k| 0.5 * (lo[k] + hi[k])).collect()
+            }),
         }
     }
 
     /// The reference length of the body's force coefficients: a cylinder's diameter, a foil's
-    /// chord, a box's length along x, a sphere's diameter, a hull's length, m.
+    /// chord, a box's length along x, a sphere's diameter, a hull's length (an STL body's
+    /// extent along x), m.
     pub fn reference_length(&self) -> Real {
         match self {
             BodyConfig::Cylinder { radius, .. } => 2.0 * radius,
@@ -548,6 +576,10 @@ impl BodyConfig {
             BodyConfig::Box { min, max } => max.first().zip(min.first()).map_or(0.0, |(b, a)| b - a),
             BodyConfig::Sphere { radius, .. } => 2.0 * radius,
             BodyConfig::Wigley { length, .. } => *length,
+            BodyConfig::Stl { .. } => self.solid().map_or(0.0, |s| {
+                let (lo, hi) = s.bounds();
+                hi[0] - lo[0]
+            }),
         }
     }
 
@@ -558,7 +590,8 @@ impl BodyConfig {
             BodyConfig::Cylinder { .. }
             | BodyConfig::Box { .. }
             | BodyConfig::Sphere { .. }
-            | BodyConfig::Wigley { .. } => 0.0,
+            | BodyConfig::Wigley { .. }
+            | BodyConfig::Stl { .. } => 0.0,
         }
     }
 }

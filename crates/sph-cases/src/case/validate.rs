@@ -365,6 +365,7 @@ impl Validate for BodyConfig {
             BodyConfig::Box { min, max } => return validate_box(case, field, min, max),
             BodyConfig::Sphere { centre, radius } => return validate_sphere(case, field, centre, *radius),
             BodyConfig::Wigley { .. } => return validate_wigley(self, case, field),
+            BodyConfig::Stl { file } => return validate_stl(self, case, field, file),
             BodyConfig::Cylinder { .. } | BodyConfig::Naca { .. } => {}
         }
         if d != 2 {
@@ -399,7 +400,10 @@ impl Validate for BodyConfig {
                 inside("pivot", pivot)?;
                 self.shape().map_err(|e| CaseError::invalid(field, "Naca", e.to_string()))?;
             }
-            BodyConfig::Box { .. } | BodyConfig::Sphere { .. } | BodyConfig::Wigley { .. } => {}
+            BodyConfig::Box { .. }
+            | BodyConfig::Sphere { .. }
+            | BodyConfig::Wigley { .. }
+            | BodyConfig::Stl { .. } => {}
         }
         Ok(())
     }
@@ -483,6 +487,27 @@ fn validate_sphere(case: &Case, field: &str, centre: &[Real], radius: Real) -> R
                     "a centre that keeps the sphere of radius {radius} m inside the tank, \
                      [{} + {radius}, {} - {radius}]",
                     g.tank_min[k], g.tank_max[k]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// An STL body: 3D, a readable closed mesh inside the tank (it may rise through an open top).
+fn validate_stl(body: &BodyConfig, case: &Case, field: &str, file: &str) -> Result<(), CaseError> {
+    only_3d(case, field, "Stl")?;
+    let solid = body.solid().map_err(|e| CaseError::invalid(format!("{field}.file"), file, e.to_string()))?;
+    let (lo, hi) = solid.bounds();
+    let g = &case.geometry;
+    for k in 0..3 {
+        if lo[k] < g.tank_min[k] || ((k < 2 || g.closed_top) && hi[k] > g.tank_max[k]) {
+            return Err(CaseError::invalid(
+                format!("{field}.file"),
+                file,
+                format!(
+                    "a mesh inside the tank: its bounds along axis {k} are [{}, {}], the tank's [{}, {}]",
+                    lo[k], hi[k], g.tank_min[k], g.tank_max[k]
                 ),
             ));
         }
