@@ -315,7 +315,7 @@ fn a_band_around_a_3d_box_refines_the_water_beside_it() {
     let (dp, width) = (case.dp, 0.03);
     let s = dp / 13f64.cbrt();
     let (lo, hi) = (Vector::<3>::new(0.04, 0.04, 0.0), Vector::<3>::new(0.06, 0.06, 0.08));
-    let distance = |x: &Vector<3>| build::refine::box_distance(&lo, &hi, x);
+    let distance = |x: &Vector<3>| sph_geometry::box_signed_distance(&lo, &hi, x);
     let (mut solver, _) = build::solver::<3>(&case).unwrap();
     let fluid_mass = |p: &ParticleSet<3>| {
         (0..p.len()).filter(|&i| p.kinds()[i] == ParticleKind::Fluid).map(|i| p.masses()[i]).sum::<Real>()

@@ -81,12 +81,17 @@ pub struct Cuboid {
     pub max: Vector<3>,
 }
 
+/// The signed distance of `x` to the surface of the box with corners `lo` and `hi`, m
+/// (negative inside), in any dimension: the length of the excess over the faces outside, the
+/// distance to the nearest face inside.
+pub fn box_signed_distance<const D: usize>(lo: &Vector<D>, hi: &Vector<D>, x: &Vector<D>) -> Real {
+    let q = Vector::<D>::from_fn(|k, _| (x[k] - 0.5 * (lo[k] + hi[k])).abs() - 0.5 * (hi[k] - lo[k]));
+    q.map(|v| v.max(0.0)).norm() + q.max().min(0.0)
+}
+
 impl Shape3 for Cuboid {
     fn signed_distance(&self, x: &Vector<3>) -> Real {
-        let q = Vector::<3>::from_fn(|k, _| {
-            (x[k] - 0.5 * (self.min[k] + self.max[k])).abs() - 0.5 * (self.max[k] - self.min[k])
-        });
-        q.map(|v| v.max(0.0)).norm() + q.max().min(0.0)
+        box_signed_distance(&self.min, &self.max, x)
     }
 
     fn closest_point(&self, x: &Vector<3>) -> Vector<3> {
@@ -164,15 +169,11 @@ pub fn solid_particles(
     out
 }
 
-/// An upper bound on the number of particles [`solid_particles`] gives, from the lattice
-/// points of the shape's bounds; `None` where it overflows a 64-bit count.
+/// An upper bound on the number of particles [`solid_particles`] gives: the lattice points
+/// of the shape's bounds grown by dp on every side ([`crate::box_points`]), which hold every
+/// lattice point of the bounds whatever the lattice's offset; `None` where it overflows.
 pub fn solid_particle_bound(shape: &dyn Shape3, dp: Real) -> Option<u64> {
     let (lo, hi) = shape.bounds();
-    (0..3).try_fold(1u64, |n, a| {
-        let cells = ((hi[a] - lo[a]) / dp).ceil() + 2.0;
-        if !(0.0..1e18).contains(&cells) {
-            return None;
-        }
-        n.checked_mul(cells as u64)
-    })
+    let pad = Vector::<3>::repeat(dp);
+    crate::box_points(&(lo - pad), &(hi + pad), dp).map(|n| n as u64)
 }

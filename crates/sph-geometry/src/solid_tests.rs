@@ -26,6 +26,23 @@ fn sphere_directions(n: usize) -> Vec<Vector<3>> {
 }
 
 #[test]
+fn box_distance_is_signed_and_euclidean() {
+    let (lo, hi) = (Vector::<3>::new(0.0, 0.0, 0.0), Vector::<3>::new(2.0, 1.0, 1.0));
+    let d = |x: [f64; 3]| box_signed_distance(&lo, &hi, &Vector::<3>::new(x[0], x[1], x[2]));
+    // Inside: the nearest face.
+    assert!((d([1.0, 0.5, 0.5]) + 0.5).abs() < 1e-15);
+    assert!((d([0.1, 0.5, 0.5]) + 0.1).abs() < 1e-15);
+    // On a face, beyond a face, beyond an edge and beyond a corner.
+    assert!(d([2.0, 0.5, 0.5]).abs() < 1e-15);
+    assert!((d([2.5, 0.5, 0.5]) - 0.5).abs() < 1e-15);
+    assert!((d([2.3, 1.4, 0.5]) - 0.5).abs() < 1e-15);
+    assert!((d([-1.0, -2.0, 3.0]) - 3.0).abs() < 1e-15);
+    // The Cuboid body is the same distance.
+    let c = Cuboid { min: lo, max: hi };
+    assert_eq!(c.signed_distance(&Vector::<3>::new(2.3, 1.4, 0.5)), d([2.3, 1.4, 0.5]));
+}
+
+#[test]
 fn a_sphere_has_the_exact_distance_and_closest_point() {
     let c = Vector::<3>::new(0.3, -0.2, 0.5);
     let s = Sphere::new(c, 0.1).unwrap();

@@ -190,7 +190,7 @@ impl Shape3 for Wigley {
     /// The displacement below the waterline, C_B L B T with C_B = 4/9, and the wall-sided
     /// part above it, C_WP L B freeboard with C_WP = 2/3.
     fn volume(&self) -> Real {
-        self.length * self.beam * (4.0 / 9.0 * self.draft + 2.0 / 3.0 * self.freeboard)
+        self.displacement() + 2.0 / 3.0 * self.length * self.beam * self.freeboard
     }
 
     fn label(&self) -> String {

@@ -209,31 +209,36 @@ fn in_a_body<const D: usize>(
     if solids.is_empty() {
         return false;
     }
-    let spacings = refine::body_wall_spacings(case);
     let on_lattice = (0..D).all(|k| {
         let f = (x[k] - case.geometry.tank_min[k]) / dp - 0.5;
         (f - f.round()).abs() < 1e-6
     });
     let x3 = Vector::<3>::from_fn(|k, _| x[k]);
-    solids.iter().any(|(b, s)| {
-        let clearance = if on_lattice && spacings[*b] == dp { 0.0 } else { 0.5 * dp };
-        s.signed_distance(&x3) < clearance
+    solids.iter().any(|s| {
+        let clearance = if on_lattice && s.spacing == dp { 0.0 } else { 0.5 * dp };
+        s.shape.signed_distance(&x3) < clearance
     })
 }
 
-/// A curved 3D body with its index in `geometry.bodies`.
-type Solid = (usize, Box<dyn Shape3>);
+/// A curved 3D body: its index in `geometry.bodies`, its shape and the spacing of its walls
+/// ([`refine::body_wall_spacings`]).
+struct Solid {
+    body: usize,
+    shape: Box<dyn Shape3>,
+    spacing: Real,
+}
 
-/// The curved 3D bodies of a case (Sphere, Wigley) with their index in `geometry.bodies`
+/// The curved 3D bodies of a case (Sphere, Wigley, Stl) with their index in `geometry.bodies`
 /// (none in 2D; a Box has its own walls, [`box_body`]).
 fn curved_solids(case: &Case) -> Result<Vec<Solid>, CaseError> {
     let mut out = Vec::new();
+    let spacings = refine::body_wall_spacings(case);
     for (b, body) in case.geometry.bodies.iter().enumerate() {
         if case.dimension == 3 && body.is_solid() && !matches!(body, BodyConfig::Box { .. }) {
-            let solid = body.solid().map_err(|e| {
+            let shape = body.solid().map_err(|e| {
                 CaseError::invalid(format!("geometry.bodies[{b}]"), body.kind_name(), e.to_string())
             })?;
-            out.push((b, solid));
+            out.push(Solid { body: b, shape, spacing: spacings[b] });
         }
     }
     Ok(out)
@@ -251,19 +256,18 @@ fn solid_walls<const D: usize>(
     if D != 3 || solids.is_empty() {
         return Vec::new();
     }
-    let spacings = refine::body_wall_spacings(case);
     let (lo, hi) = (to_vector::<3>(&geo.tank_min), to_vector::<3>(&geo.tank_max));
     let open_top = !geo.closed_top;
     let inside = |x: &Vector<3>| (0..3).all(|k| x[k] > lo[k] && (x[k] < hi[k] || (k == 2 && open_top)));
     let mut walls = Vec::new();
-    for (b, solid) in solids {
-        let s = spacings[*b];
-        for (x, m) in solid_particles(&**solid, &lo, s, refine::body_wall_layers(case, s)) {
+    for solid in solids {
+        let s = solid.spacing;
+        for (x, m) in solid_particles(&*solid.shape, &lo, s, refine::body_wall_layers(case, s)) {
             if inside(&x) {
                 walls.push((
                     Vector::<D>::from_fn(|k, _| x[k]),
                     Vector::<D>::from_fn(|k, _| m[k]),
-                    (b + 1) as Real,
+                    (solid.body + 1) as Real,
                     s,
                     s.powi(3),
                 ));

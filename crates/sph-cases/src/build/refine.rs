@@ -46,17 +46,8 @@ fn regions<const D: usize>(case: &Case, r: &RefinementConfig) -> Result<Vec<Box<
             RegionConfig::Band { body, width, level } => {
                 let field = format!("refinement.regions[{k}].body");
                 if D != 2 {
+                    // Every 3D body (a Box as a Cuboid) is a solid with a distance.
                     let config = &case.geometry.bodies[*body];
-                    if let crate::case::BodyConfig::Box { min, max } = config {
-                        let (lo, hi) = (to_vector::<D>(min), to_vector::<D>(max));
-                        out.push(Box::new(Band {
-                            distance: Arc::new(move |x: &Vector<D>| box_distance(&lo, &hi, x)),
-                            width: *width,
-                            level: *level,
-                            name: format!("geometry.bodies[{body}] (box)"),
-                        }));
-                        continue;
-                    }
                     let solid: Arc<dyn sph_geometry::Shape3> = Arc::from(
                         config.solid().map_err(|e| CaseError::invalid(field.clone(), body, e.to_string()))?,
                     );
@@ -102,15 +93,6 @@ fn regions<const D: usize>(case: &Case, r: &RefinementConfig) -> Result<Vec<Box<
     Ok(out)
 }
 
-/// The signed distance of `x` to the surface of the box with corners `lo` and `hi`, m
-/// (negative inside): the length of the excess over the faces outside, the distance to the
-/// nearest face inside.
-pub fn box_distance<const D: usize>(lo: &Vector<D>, hi: &Vector<D>, x: &Vector<D>) -> Real {
-    let q = Vector::<D>::from_fn(|k, _| (x[k] - 0.5 * (lo[k] + hi[k])).abs() - 0.5 * (hi[k] - lo[k]));
-    let outside = q.map(|v| v.max(0.0)).norm();
-    outside + q.max().min(0.0)
-}
-
 fn shape_label(case: &Case, body: usize) -> String {
     format!(
         "geometry.bodies[{body}] ({})",
@@ -151,7 +133,6 @@ pub fn body_wall_levels(case: &Case) -> Vec<u8> {
     (0..bodies.len())
         .map(|b| {
             let bounds = match &bodies[b] {
-                crate::case::BodyConfig::Box { min, max } => Some((min.clone(), max.clone())),
                 body if body.is_solid() => body.solid().ok().map(|s| {
                     let (lo, hi) = s.bounds();
                     (lo.iter().copied().collect(), hi.iter().copied().collect())
@@ -195,24 +176,4 @@ pub fn body_wall_layers(case: &Case, s: Real) -> usize {
 pub fn body_wall_spacings(case: &Case) -> Vec<Real> {
     let ratio = level_ratio(case);
     body_wall_levels(case).into_iter().map(|l| case.dp / ratio.powi(l as i32)).collect()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::box_distance;
-    use sph_core::Vector;
-
-    #[test]
-    fn box_distance_is_signed_and_euclidean() {
-        let (lo, hi) = (Vector::<3>::new(0.0, 0.0, 0.0), Vector::<3>::new(2.0, 1.0, 1.0));
-        let d = |x: [f64; 3]| box_distance(&lo, &hi, &Vector::<3>::new(x[0], x[1], x[2]));
-        // Inside: the nearest face.
-        assert!((d([1.0, 0.5, 0.5]) + 0.5).abs() < 1e-15);
-        assert!((d([0.1, 0.5, 0.5]) + 0.1).abs() < 1e-15);
-        // On a face, beyond a face, beyond an edge and beyond a corner.
-        assert!(d([2.0, 0.5, 0.5]).abs() < 1e-15);
-        assert!((d([2.5, 0.5, 0.5]) - 0.5).abs() < 1e-15);
-        assert!((d([2.3, 1.4, 0.5]) - 0.5).abs() < 1e-15);
-        assert!((d([-1.0, -2.0, 3.0]) - 3.0).abs() < 1e-15);
-    }
 }

@@ -372,7 +372,7 @@ impl Validate for BodyConfig {
             return Err(CaseError::invalid(
                 field,
                 format!("a {} body", self.kind_name()),
-                "Cylinder and Naca bodies in 2D only (Box, Sphere or Wigley in 3D)",
+                "Cylinder and Naca bodies in 2D only (Box, Sphere, Wigley or Stl in 3D)",
             ));
         }
         let inside = |name: &str, x: &[Real]| -> Result<(), CaseError> {
@@ -413,13 +413,7 @@ impl Validate for BodyConfig {
 /// the tank (its top may rise above the tank's top).
 fn validate_box(case: &Case, field: &str, min: &[Real], max: &[Real]) -> Result<(), CaseError> {
     let (d, g) = (case.dimension, &case.geometry);
-    if d != 3 {
-        return Err(CaseError::invalid(
-            field,
-            "a Box body",
-            "Box, Sphere and Wigley bodies in 3D only (Cylinder or Naca in 2D)",
-        ));
-    }
+    only_3d(case, field, "Box")?;
     vector(&format!("{field}.min"), min, d)?;
     vector(&format!("{field}.max"), max, d)?;
     let eps = 1e-9 * case.dp;
@@ -457,8 +451,15 @@ fn only_3d(case: &Case, field: &str, kind: &str) -> Result<(), CaseError> {
     Err(CaseError::invalid(
         field,
         format!("a {kind} body"),
-        "Box, Sphere and Wigley bodies in 3D only (Cylinder or Naca in 2D)",
+        "Box, Sphere, Wigley and Stl bodies in 3D only (Cylinder or Naca in 2D)",
     ))
+}
+
+/// The first axis along which the box [lo, hi] leaves the tank, if any (it may rise through
+/// an open top).
+fn axis_outside_tank(case: &Case, lo: &[Real], hi: &[Real]) -> Option<usize> {
+    let g = &case.geometry;
+    (0..3).find(|&k| lo[k] < g.tank_min[k] || ((k < 2 || g.closed_top) && hi[k] > g.tank_max[k]))
 }
 
 /// A finite length of at least `least` m.
@@ -477,19 +478,18 @@ fn validate_sphere(case: &Case, field: &str, centre: &[Real], radius: Real) -> R
     let g = &case.geometry;
     vector(&format!("{field}.centre"), centre, 3)?;
     length_at_least(format!("{field}.radius"), radius, 2.0 * case.dp, "radius (2 dp)")?;
-    for (k, &c) in centre.iter().enumerate() {
-        let (lo, hi) = (c - radius, c + radius);
-        if lo < g.tank_min[k] || ((k < 2 || g.closed_top) && hi > g.tank_max[k]) {
-            return Err(CaseError::invalid(
-                format!("{field}.centre[{k}]"),
-                c,
-                format!(
-                    "a centre that keeps the sphere of radius {radius} m inside the tank, \
-                     [{} + {radius}, {} - {radius}]",
-                    g.tank_min[k], g.tank_max[k]
-                ),
-            ));
-        }
+    let lo: Vec<Real> = centre.iter().map(|c| c - radius).collect();
+    let hi: Vec<Real> = centre.iter().map(|c| c + radius).collect();
+    if let Some(k) = axis_outside_tank(case, &lo, &hi) {
+        return Err(CaseError::invalid(
+            format!("{field}.centre[{k}]"),
+            centre[k],
+            format!(
+                "a centre that keeps the sphere of radius {radius} m inside the tank, \
+                 [{} + {radius}, {} - {radius}]",
+                g.tank_min[k], g.tank_max[k]
+            ),
+        ));
     }
     Ok(())
 }
@@ -500,17 +500,15 @@ fn validate_stl(body: &BodyConfig, case: &Case, field: &str, file: &str) -> Resu
     let solid = body.solid().map_err(|e| CaseError::invalid(format!("{field}.file"), file, e.to_string()))?;
     let (lo, hi) = solid.bounds();
     let g = &case.geometry;
-    for k in 0..3 {
-        if lo[k] < g.tank_min[k] || ((k < 2 || g.closed_top) && hi[k] > g.tank_max[k]) {
-            return Err(CaseError::invalid(
-                format!("{field}.file"),
-                file,
-                format!(
-                    "a mesh inside the tank: its bounds along axis {k} are [{}, {}], the tank's [{}, {}]",
-                    lo[k], hi[k], g.tank_min[k], g.tank_max[k]
-                ),
-            ));
-        }
+    if let Some(k) = axis_outside_tank(case, lo.as_slice(), hi.as_slice()) {
+        return Err(CaseError::invalid(
+            format!("{field}.file"),
+            file,
+            format!(
+                "a mesh inside the tank: its bounds along axis {k} are [{}, {}], the tank's [{}, {}]",
+                lo[k], hi[k], g.tank_min[k], g.tank_max[k]
+            ),
+        ));
     }
     Ok(())
 }

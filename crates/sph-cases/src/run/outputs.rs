@@ -7,7 +7,7 @@ use crate::CaseError;
 use sph_analysis::gauge::{self, water_level, water_level_beside_walls};
 use sph_core::{ParticleKind, ParticleSet, Real, State};
 use sph_io::{scatter_field_plot, write_vtu, CsvWriter, PvdSeries};
-use sph_kernels::{CubicSpline, QuinticSpline, WendlandC2};
+use sph_kernels::{CubicSpline, Kernel, QuinticSpline, WendlandC2};
 use sph_solver::Solver;
 use std::path::{Path, PathBuf};
 
@@ -80,13 +80,25 @@ pub fn gauge_level<const D: usize>(case: &Case, p: &ParticleSet<D>, gauge: &Gaug
         dp: case.dp,
         step: gauge.step(case.dp),
     };
-    match (case.kernel, gauge.beside_walls) {
-        (KernelName::CubicSpline, false) => water_level(p, &CubicSpline, &g),
-        (KernelName::WendlandC2, false) => water_level(p, &WendlandC2, &g),
-        (KernelName::QuinticSpline, false) => water_level(p, &QuinticSpline, &g),
-        (KernelName::CubicSpline, true) => water_level_beside_walls(p, &CubicSpline, &g),
-        (KernelName::WendlandC2, true) => water_level_beside_walls(p, &WendlandC2, &g),
-        (KernelName::QuinticSpline, true) => water_level_beside_walls(p, &QuinticSpline, &g),
+    let beside = gauge.beside_walls;
+    match case.kernel {
+        KernelName::CubicSpline => level_with(p, &CubicSpline, &g, beside),
+        KernelName::WendlandC2 => level_with(p, &WendlandC2, &g, beside),
+        KernelName::QuinticSpline => level_with(p, &QuinticSpline, &g, beside),
+    }
+}
+
+/// A gauge's level with kernel `K`, beside walls or not.
+fn level_with<const D: usize, K: Kernel<D>>(
+    p: &ParticleSet<D>,
+    kernel: &K,
+    g: &gauge::Gauge<'_>,
+    beside_walls: bool,
+) -> Real {
+    if beside_walls {
+        water_level_beside_walls(p, kernel, g)
+    } else {
+        water_level(p, kernel, g)
     }
 }
 
