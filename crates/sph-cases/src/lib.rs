@@ -11,6 +11,7 @@
 pub mod artefact;
 pub mod build;
 pub mod case;
+pub mod distributed;
 pub mod overrides;
 pub mod run;
 pub mod stencils;
@@ -76,6 +77,9 @@ pub enum CaseError {
         /// The run folder to resume.
         run_dir: String,
     },
+    /// A distributed run failed (decomposition, or another rank's failure).
+    #[error(transparent)]
+    Parallel(#[from] sph_parallel::ParallelError),
     /// A run folder cannot be resumed (no checkpoint, or one that does not fit).
     #[error("cannot resume {run_dir}: {message}")]
     Resume {

@@ -401,6 +401,14 @@ fn run(case: PathBuf, sets: Vec<String>, args: RunArgs) -> Result<(), String> {
     let sets =
         sets.iter().map(|s| parse_assignment(s)).collect::<Result<Vec<_>, _>>().map_err(|e| e.to_string())?;
     set_threads(args.threads)?;
+    #[cfg(feature = "mpi")]
+    {
+        use sph_parallel::Communicator;
+        let world = sph_parallel::MpiWorld::init().map_err(|e| e.to_string())?;
+        if world.size() > 1 {
+            return run_mpi(&case, &sets, args, world);
+        }
+    }
     let name = sph_cases::case::Case::from_file_with(&case, &sets).map_err(|e| e.to_string())?.name;
     let out_dir = args.out.unwrap_or_else(|| PathBuf::from("out").join(&name));
     let checkpoint = match args.checkpoint_every {
@@ -419,6 +427,47 @@ fn run(case: PathBuf, sets: Vec<String>, args: RunArgs) -> Result<(), String> {
     };
     eprintln!("case {} -> {}", case.display(), out_dir.display());
     finish_run(run_file_with(&case, &sets, &opts), &out_dir)
+}
+
+/// A run across the processes of an MPI job: every rank runs its slab, rank 0 reports.
+#[cfg(feature = "mpi")]
+fn run_mpi(
+    path: &std::path::Path,
+    sets: &[(String, String)],
+    args: RunArgs,
+    world: sph_parallel::MpiWorld,
+) -> Result<(), String> {
+    use sph_parallel::Communicator;
+    let rank = world.rank();
+    let case = sph_cases::case::Case::from_file_with(path, sets).map_err(|e| e.to_string())?;
+    let out_dir = args.out.unwrap_or_else(|| PathBuf::from("out").join(&case.name));
+    let mut opts = RunOptions::new(&out_dir);
+    (opts.max_steps, opts.end_time, opts.write_vtk) = (args.max_steps, args.end_time, args.write_vtk);
+    if rank == 0 {
+        eprintln!("case {} -> {} on {} ranks", path.display(), out_dir.display(), world.size());
+        eprintln!(
+            "not written across ranks yet: {}",
+            sph_cases::distributed::outputs_left_out(&case).join(", ")
+        );
+    }
+    let report = match case.dimension {
+        2 => sph_cases::distributed::run::<2, _>(&case, &opts, world),
+        _ => sph_cases::distributed::run::<3, _>(&case, &opts, world),
+    }
+    .map_err(|e| format!("rank {rank}: {e}"))?;
+    if rank == 0 {
+        say!(
+            "ranks: {}, steps: {}, simulated {:.4} s in {:.2} s wall-clock; {} particles, halo {:.1}% of them, {} rebalances",
+            report.ranks,
+            report.steps,
+            report.time,
+            report.wall_seconds,
+            report.particles,
+            100.0 * report.halo_fraction,
+            report.rebalances
+        );
+    }
+    Ok(())
 }
 
 /// The summary of a finished run: the models, the particles, the steps, the validation

@@ -26,6 +26,11 @@ pub type Real = f64;
 /// A vector in `D` dimensions (2 or 3); positions in m, velocities in m/s.
 pub type Vector<const D: usize> = nalgebra::SVector<Real, D>;
 
+/// The extra scalar field that marks a halo particle (1) in a distributed run: a copy of a
+/// particle another process owns, there for the sums of this process's own particles. The
+/// solver leaves halo particles out of the time step and of the loads.
+pub const HALO_FIELD: &str = "halo";
+
 /// Standard gravity, m/s^2.
 pub const STANDARD_GRAVITY: Real = 9.81;
 

@@ -7,6 +7,8 @@
 
 use crate::{CoreError, Real, Result, State, Vector};
 
+mod rows;
+
 /// What a particle is and how the solver treats it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 #[repr(u8)]

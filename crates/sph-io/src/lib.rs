@@ -38,7 +38,7 @@ pub use plot::{
     bar_chart, line_plot, scatter_field_plot, BarPanel, Series, SeriesStyle, PLOT_HEIGHT, PLOT_WIDTH,
 };
 pub use stl::{read_stl, write_stl, TriangleMesh};
-pub use vtu::{write_vtu, PvdSeries};
+pub use vtu::{write_pvtu, write_vtu, PvdSeries};
 pub use vtu_read::{read_pvd, read_vtu, VtuFile};
 
 use sph_core::Real;

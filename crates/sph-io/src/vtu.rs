@@ -159,8 +159,8 @@ pub fn write_vtu<const D: usize>(path: &Path, particles: &ParticleSet<D>, time: 
     write_vtu_io(path, particles, time).map_err(at(path))
 }
 
-fn write_vtu_io<const D: usize>(path: &Path, particles: &ParticleSet<D>, time: Real) -> io::Result<()> {
-    let n = particles.len();
+/// The point data arrays of a snapshot, in the order the file holds them.
+fn point_arrays<const D: usize>(particles: &ParticleSet<D>) -> Vec<Array<'_, D>> {
     let extra_name = |name: &str| {
         if BUILTIN_NAMES.contains(&name) {
             format!("{name}_extra")
@@ -183,6 +183,53 @@ fn write_vtu_io<const D: usize>(path: &Path, particles: &ParticleSet<D>, time: R
     for (name, values) in particles.vector_fields() {
         point_data.push(Array { name: extra_name(name), data: Data::Vectors(values) });
     }
+    point_data
+}
+
+/// Writes a parallel snapshot (`.pvtu`): the list of the pieces (`.vtu` files, one per rank,
+/// named relative to the `.pvtu`'s folder) that ParaView opens as one data set, with the
+/// arrays of `template` (a set with the fields every piece has). Written atomically, as
+/// [`write_vtu`]. The time of the snapshot is in each piece and in the series that lists it.
+pub fn write_pvtu<const D: usize>(
+    path: &Path,
+    template: &ParticleSet<D>,
+    pieces: &[String],
+) -> Result<(), IoError> {
+    let mut xml = String::with_capacity(1024);
+    xml.push_str("<?xml version=\"1.0\"?>\n");
+    xml.push_str(
+        "<VTKFile type=\"PUnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n",
+    );
+    xml.push_str("  <PUnstructuredGrid GhostLevel=\"0\">\n");
+    // The time of the snapshot is in each piece and in the series (.pvd) that lists it.
+    xml.push_str("    <PPointData Scalars=\"density\" Vectors=\"velocity\">\n");
+    let tag = |xml: &mut String, a: &Array<'_, D>, named: bool| {
+        let (ty, comps) = a.data.vtk_type();
+        let _ = write!(xml, "      <PDataArray type=\"{ty}\"");
+        if named {
+            let _ = write!(xml, " Name=\"{}\"", escape_xml(&a.name));
+        }
+        if comps > 1 {
+            let _ = write!(xml, " NumberOfComponents=\"{comps}\"");
+        }
+        xml.push_str("/>\n");
+    };
+    for a in &point_arrays(template) {
+        tag(&mut xml, a, true);
+    }
+    xml.push_str("    </PPointData>\n    <PPoints>\n");
+    tag(&mut xml, &Array { name: "Points".into(), data: Data::Vectors(template.positions()) }, false);
+    xml.push_str("    </PPoints>\n");
+    for piece in pieces {
+        let _ = writeln!(xml, "    <Piece Source=\"{}\"/>", escape_xml(piece));
+    }
+    xml.push_str("  </PUnstructuredGrid>\n</VTKFile>\n");
+    write_atomically(path, |w| w.write_all(xml.as_bytes())).map_err(at(path))
+}
+
+fn write_vtu_io<const D: usize>(path: &Path, particles: &ParticleSet<D>, time: Real) -> io::Result<()> {
+    let n = particles.len();
+    let point_data = point_arrays(particles);
     let points = Array { name: "Points".into(), data: Data::Vectors(particles.positions()) };
     let cells = [
         Array { name: "connectivity".into(), data: Data::Connectivity(n) },

@@ -28,7 +28,7 @@ pub use loads::BodyLoad;
 pub use pair::Pair;
 pub use physics::{PhysicsParams, Wcsph};
 pub use rhs::{Derivatives, ForceModel, ModelNames, RightHandSide};
-pub use solver::{Limits, Solver, SolverParts};
+pub use solver::{Limits, OwnTimeStep, Solver, SolverParts, TimeStepReduction};
 
 use sph_core::{Real, Vector};
 use thiserror::Error;

@@ -41,8 +41,10 @@ pub trait RightHandSide<const D: usize> {
     ) -> Result<(), SolverError>;
     /// The derivatives of the last evaluation.
     fn derivatives(&self) -> &Derivatives<D>;
-    /// The stable time step from the last evaluation, CFL number included, s.
-    fn stable_time_step(&self) -> Real;
+    /// The stable time step from the last evaluation, CFL number included, s; in a
+    /// distributed run the minimum over the processes (every process calls this the same
+    /// number of times per step).
+    fn stable_time_step(&mut self) -> Real;
     /// Whether wall density is integrated with the fluid's.
     fn evolves_wall_density(&self) -> bool;
     /// Called by integrators after each update of the state.

@@ -67,6 +67,24 @@ impl<const D: usize> SolverParts<D> {
 struct StepRhs<'a, const D: usize> {
     model: &'a mut dyn ForceModel<D>,
     open: &'a mut dyn OpenBoundaries<D>,
+    reduction: &'a mut dyn TimeStepReduction,
+}
+
+/// How the step size of one process becomes the step of the run: the identity for a run in
+/// one process, the minimum over all processes for a distributed run.
+pub trait TimeStepReduction: Send {
+    /// The step every process takes, from this process's stable step, s.
+    fn reduce(&mut self, dt: Real) -> Real;
+}
+
+/// The step of a run in one process: its own.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct OwnTimeStep;
+
+impl TimeStepReduction for OwnTimeStep {
+    fn reduce(&mut self, dt: Real) -> Real {
+        dt
+    }
 }
 
 impl<const D: usize> RightHandSide<D> for StepRhs<'_, D> {
@@ -86,8 +104,8 @@ impl<const D: usize> RightHandSide<D> for StepRhs<'_, D> {
         self.model.derivatives()
     }
 
-    fn stable_time_step(&self) -> Real {
-        self.model.stable_time_step()
+    fn stable_time_step(&mut self) -> Real {
+        self.reduction.reduce(self.model.stable_time_step())
     }
 
     fn evolves_wall_density(&self) -> bool {
@@ -117,6 +135,7 @@ pub struct Solver<const D: usize> {
     refined: Ledger,
     /// Particle shifts capped since the start.
     capped_shifts: u64,
+    reduction: Box<dyn TimeStepReduction>,
 }
 
 impl<const D: usize> std::fmt::Debug for Solver<D> {
@@ -164,6 +183,7 @@ impl<const D: usize> Solver<D> {
             refine,
             refined,
             capped_shifts: 0,
+            reduction: Box::new(OwnTimeStep),
         };
         s.check()?;
         Ok(s)
@@ -173,7 +193,8 @@ impl<const D: usize> Solver<D> {
     /// was after the failed step, for output.
     pub fn step(&mut self) -> Result<Real, SolverError> {
         let reorder = self.reorder_every > 0 && self.steps.is_multiple_of(self.reorder_every);
-        let mut rhs = StepRhs { model: &mut *self.model, open: &mut *self.open };
+        let mut rhs =
+            StepRhs { model: &mut *self.model, open: &mut *self.open, reduction: &mut *self.reduction };
         let dt = self.integrator.step(&mut self.particles, &mut rhs, self.time, reorder)?;
         self.capped_shifts += self.model.shift(&mut self.particles, dt) as u64;
         self.time += dt;
@@ -342,6 +363,18 @@ impl<const D: usize> Solver<D> {
     /// The particles.
     pub fn particles(&self) -> &ParticleSet<D> {
         &self.particles
+    }
+
+    /// The particles, for a driver that moves them between processes between steps (a
+    /// distributed run's migration and halo). Whatever it adds must carry the fields the parts
+    /// registered, as [`ParticleSet::append_encoded`] does.
+    pub fn particles_mut(&mut self) -> &mut ParticleSet<D> {
+        &mut self.particles
+    }
+
+    /// Sets how this process's stable step becomes the step it takes (default: its own).
+    pub fn set_time_step_reduction(&mut self, reduction: Box<dyn TimeStepReduction>) {
+        self.reduction = reduction;
     }
 
     /// Simulated time, s.

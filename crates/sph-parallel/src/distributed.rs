@@ -1,0 +1,341 @@
+//! A solver across processes: each rank steps its own slab of particles with copies of its
+//! neighbours' particles near the cuts (the halo), and the step size is the minimum over the
+//! ranks. Between steps the halo is dropped, particles that crossed a cut move to their new
+//! owner, the cuts are moved when the load drifts, and a fresh halo is copied in.
+
+use crate::comm::Communicator;
+use crate::slabs::Slabs;
+use crate::ParallelError;
+use sph_core::{FieldHandle, ParticleKind, ParticleSet, Real, Vector, HALO_FIELD};
+use sph_solver::{Solver, TimeStepReduction};
+use std::sync::{Arc, Mutex};
+
+/// How a run is divided.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Decomposition {
+    /// The axis the slabs are cut along (`None`: the longest extent of the particles).
+    pub axis: Option<usize>,
+    /// How far from its slab a rank needs the particles of others, m: the kernel's support
+    /// radius for the plain pair sums (with dynamic walls), twice that where a step reads a
+    /// neighbour's own neighbourhood (Adami walls, shifting), and mDBC's longest mirror vector
+    /// on top.
+    pub halo_width: Real,
+    /// Move the cuts when the largest rank holds more than this times the mean count.
+    pub rebalance_above: Real,
+    /// Look at the balance every this many steps (0: never rebalance).
+    pub rebalance_every: u64,
+}
+
+/// The count of a rank's particles, and of the whole run, after the last exchange.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RankCounts {
+    /// Particles this rank owns.
+    pub owned: usize,
+    /// Halo copies it holds.
+    pub halo: usize,
+    /// The largest number owned by a rank.
+    pub max_owned: usize,
+    /// Particles owned over all ranks.
+    pub total: usize,
+}
+
+/// The step size as the minimum over the ranks.
+struct GlobalMin<C>(Arc<Mutex<C>>);
+
+impl<C: Communicator> TimeStepReduction for GlobalMin<C> {
+    fn reduce(&mut self, dt: Real) -> Real {
+        self.0.lock().expect("communicator").min(dt)
+    }
+}
+
+/// One rank of a distributed run.
+pub struct Distributed<const D: usize, C: Communicator> {
+    comm: Arc<Mutex<C>>,
+    rank: usize,
+    size: usize,
+    solver: Solver<D>,
+    slabs: Slabs,
+    halo: FieldHandle,
+    halo_width: Real,
+    options: Decomposition,
+    counts: RankCounts,
+    rebalances: u64,
+}
+
+impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
+    /// Divides a solver that every rank built from the same case: the cuts balance the whole
+    /// set's fluid, and each rank keeps the particles of its slab.
+    pub fn new(comm: C, mut solver: Solver<D>, options: Decomposition) -> Result<Self, ParallelError> {
+        let (rank, size) = (comm.rank(), comm.size());
+        let halo_width = options.halo_width;
+        if !(halo_width.is_finite() && halo_width > 0.0) {
+            return Err(ParallelError::config("halo_width", halo_width, "a finite length > 0"));
+        }
+        if options.rebalance_above.is_nan() || options.rebalance_above < 1.0 {
+            return Err(ParallelError::config("rebalance_above", options.rebalance_above, "a ratio >= 1"));
+        }
+        let p = solver.particles_mut();
+        let halo = p.add_scalar_field(HALO_FIELD)?;
+        let axis = match options.axis {
+            Some(a) if a < D => a,
+            Some(a) => return Err(ParallelError::config("axis", a, "0, 1 or (in 3D) 2")),
+            None => longest_axis(p.positions()),
+        };
+        if solver.model().periodicity().is_axis_periodic(axis) {
+            return Err(ParallelError::config(
+                "axis",
+                axis,
+                "an axis that is not periodic (slabs are not cut across a period)",
+            ));
+        }
+        let p = solver.particles_mut();
+        let slabs = local_cuts(p, axis, size)?;
+        let elsewhere: Vec<bool> = p.positions().iter().map(|x| slabs.owner(x[axis]) != rank).collect();
+        p.remove_where(|i| elsewhere[i]);
+        let comm = Arc::new(Mutex::new(comm));
+        solver.set_time_step_reduction(Box::new(GlobalMin(comm.clone())));
+        let mut d = Self {
+            comm,
+            rank,
+            size,
+            solver,
+            slabs,
+            halo,
+            halo_width,
+            options,
+            counts: RankCounts::default(),
+            rebalances: 0,
+        };
+        d.refresh_halo();
+        Ok(d)
+    }
+
+    /// Advances one step on every rank; returns the step size, s (the same on every rank).
+    pub fn step(&mut self) -> Result<Real, ParallelError> {
+        let dt = self.solver.step();
+        // Every rank learns whether any failed, so none waits on a collective forever.
+        let failed = self.comm().min(if dt.is_ok() { 1.0 } else { 0.0 }) < 1.0;
+        let dt = match (dt, failed) {
+            (Ok(dt), false) => dt,
+            (Err(e), _) => return Err(e.into()),
+            (Ok(_), true) => return Err(ParallelError::PeerFailed { step: self.solver.steps() }),
+        };
+        self.drop_halo();
+        self.migrate();
+        let every = self.options.rebalance_every;
+        if every > 0 && self.solver.steps().is_multiple_of(every) && self.rebalance()? {
+            self.migrate();
+        }
+        self.refresh_halo();
+        Ok(dt)
+    }
+
+    /// The rank's solver (its particles include the halo; see [`HALO_FIELD`]).
+    pub fn solver(&self) -> &Solver<D> {
+        &self.solver
+    }
+
+    /// The slabs as they stand.
+    pub fn slabs(&self) -> &Slabs {
+        &self.slabs
+    }
+
+    /// The counts after the last exchange.
+    pub fn counts(&self) -> RankCounts {
+        self.counts
+    }
+
+    /// How many times the cuts have moved.
+    pub fn rebalances(&self) -> u64 {
+        self.rebalances
+    }
+
+    /// The halo's reach from each cut, m.
+    pub fn halo_width(&self) -> Real {
+        self.halo_width
+    }
+
+    /// This rank and the number of ranks.
+    pub fn rank(&self) -> (usize, usize) {
+        (self.rank, self.size)
+    }
+
+    /// The sum over the ranks of `x` (diagnostics, loads), in rank order.
+    pub fn sum(&mut self, x: &[Real]) -> Vec<Real> {
+        self.comm().sum(x)
+    }
+
+    /// Every rank's owned particles, on rank 0 (in rank order, each rank's in its storage
+    /// order); `None` on the other ranks. Every rank must call it.
+    pub fn gather(&mut self) -> Result<Option<ParticleSet<D>>, ParallelError> {
+        let p = self.solver.particles();
+        let h = p.scalar(self.halo);
+        let rows: Vec<usize> = (0..p.len()).filter(|&i| h[i] == 0.0).collect();
+        let mut block = Vec::new();
+        p.encode_rows(&rows, &mut block);
+        let mut send = vec![Vec::new(); self.size];
+        send[0] = block;
+        let got = self.comm().exchange(send);
+        if self.rank != 0 {
+            return Ok(None);
+        }
+        let mut all = p.clone();
+        all.remove_where(|_| true);
+        for b in &got {
+            all.append_encoded(b)?;
+        }
+        Ok(Some(all))
+    }
+
+    fn comm(&self) -> std::sync::MutexGuard<'_, C> {
+        self.comm.lock().expect("communicator")
+    }
+
+    fn drop_halo(&mut self) {
+        let halo = self.halo;
+        let p = self.solver.particles_mut();
+        let flags: Vec<bool> = p.scalar(halo).iter().map(|&h| h != 0.0).collect();
+        p.remove_where(|i| flags[i]);
+    }
+
+    /// Sends each owned particle outside this rank's slab to the slab's owner.
+    fn migrate(&mut self) {
+        let (axis, rank) = (self.slabs.axis(), self.rank);
+        let p = self.solver.particles();
+        let mut out: Vec<Vec<usize>> = vec![Vec::new(); self.size];
+        for (i, x) in p.positions().iter().enumerate() {
+            let o = self.slabs.owner(x[axis]);
+            if o != rank {
+                out[o].push(i);
+            }
+        }
+        let mut leaving = vec![false; p.len()];
+        out.iter().flatten().for_each(|&i| leaving[i] = true);
+        self.send_and_append(&out, false);
+        // The arrivals sit after the old rows; remove the leavers among the old rows.
+        self.solver.particles_mut().remove_where(|i| i < leaving.len() && leaving[i]);
+    }
+
+    /// Copies to each other rank the owned particles within the halo width of its slab.
+    fn refresh_halo(&mut self) {
+        let axis = self.slabs.axis();
+        let p = self.solver.particles();
+        let mut out: Vec<Vec<usize>> = vec![Vec::new(); self.size];
+        for (i, x) in p.positions().iter().enumerate() {
+            for (d, rows) in out.iter_mut().enumerate() {
+                if d != self.rank && self.slabs.distance(d, x[axis]) < self.halo_width {
+                    rows.push(i);
+                }
+            }
+        }
+        let owned = p.len();
+        self.send_and_append(&out, true);
+        let halo = self.solver.particles().len() - owned;
+        let all = self.comm().sum(&[owned as Real]);
+        let max = self.comm().all_gather(&[owned as Real]).iter().map(|v| v[0]).fold(0.0, Real::max);
+        self.counts = RankCounts { owned, halo, max_owned: max as usize, total: all[0] as usize };
+    }
+
+    /// Encodes the rows for each rank, exchanges and appends what arrives (as halo or owned).
+    fn send_and_append(&mut self, out: &[Vec<usize>], as_halo: bool) {
+        let p = self.solver.particles();
+        let send: Vec<Vec<u8>> = out
+            .iter()
+            .enumerate()
+            .map(|(d, rows)| {
+                let mut b = Vec::new();
+                if d != self.rank {
+                    p.encode_rows(rows, &mut b);
+                }
+                b
+            })
+            .collect();
+        let got = self.comm().exchange(send);
+        let halo = self.halo;
+        let p = self.solver.particles_mut();
+        for (s, b) in got.iter().enumerate() {
+            if s == self.rank {
+                continue;
+            }
+            let start = p.len();
+            // Same case, same fields on every rank: a block that does not fit is a bug.
+            p.append_encoded(b).expect("ranks of one run share their particle fields");
+            if as_halo {
+                p.scalar_mut(halo)[start..].fill(1.0);
+            }
+        }
+    }
+
+    /// Moves the cuts when the largest rank holds more than the threshold times the mean.
+    /// Returns whether they moved.
+    fn rebalance(&mut self) -> Result<bool, ParallelError> {
+        let axis = self.slabs.axis();
+        let xs = moving(self.solver.particles(), axis);
+        let counts = self.comm().all_gather(&[xs.len() as Real]);
+        let max = counts.iter().map(|v| v[0]).fold(0.0, Real::max);
+        let mean = counts.iter().map(|v| v[0]).sum::<Real>() / self.size as Real;
+        if max <= self.options.rebalance_above * mean {
+            return Ok(false);
+        }
+        let lo = self.comm().min(xs.iter().copied().fold(Real::INFINITY, Real::min));
+        let hi = -self.comm().min(-xs.iter().copied().fold(Real::NEG_INFINITY, Real::max));
+        if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
+            return Ok(false);
+        }
+        let local = histogram(xs.into_iter(), lo, hi, Slabs::bins(self.size));
+        let global = self.comm().sum(&local);
+        self.slabs = Slabs::balanced(axis, lo, hi, &global, self.size)?;
+        self.rebalances += 1;
+        Ok(true)
+    }
+}
+
+/// The axis of the largest extent of the positions.
+fn longest_axis<const D: usize>(x: &[Vector<D>]) -> usize {
+    let extent = |k: usize| {
+        let (lo, hi) =
+            x.iter().fold((Real::INFINITY, Real::NEG_INFINITY), |(a, b), p| (a.min(p[k]), b.max(p[k])));
+        hi - lo
+    };
+    (0..D).fold(0, |best, k| if extent(k) > extent(best) { k } else { best })
+}
+
+/// Cuts from the whole set, which every rank holds at the start (the same on every rank).
+fn local_cuts<const D: usize>(p: &ParticleSet<D>, axis: usize, size: usize) -> Result<Slabs, ParallelError> {
+    if size == 1 {
+        return Slabs::new(axis, Vec::new());
+    }
+    let xs = moving(p, axis);
+    let lo = xs.iter().copied().fold(Real::INFINITY, Real::min);
+    let hi = xs.iter().copied().fold(Real::NEG_INFINITY, Real::max);
+    if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
+        return Err(ParallelError::Decomposition(format!(
+            "the fluid spans no length along axis {axis}: nothing to divide among {size} ranks"
+        )));
+    }
+    let counts = histogram(xs.into_iter(), lo, hi, Slabs::bins(size));
+    Slabs::balanced(axis, lo, hi, &counts, size)
+}
+
+/// The coordinates along `axis` of the particles that move with the flow (fluid and buffer),
+/// which the cuts balance: a wall particle costs little and nothing at all with no fluid near
+/// (its neighbour row is built from the fluid's), so the fluid is the load.
+fn moving<const D: usize>(p: &ParticleSet<D>, axis: usize) -> Vec<Real> {
+    let h = p.scalar_field(HALO_FIELD).map(|f| p.scalar(f));
+    (0..p.len())
+        .filter(|&i| p.kinds()[i] != ParticleKind::Boundary && h.is_none_or(|h| h[i] == 0.0))
+        .map(|i| p.positions()[i][axis])
+        .collect()
+}
+
+/// Counts of `xs` in `bins` equal bins over `lo .. hi` (the upper end in the last bin).
+fn histogram(xs: impl Iterator<Item = Real>, lo: Real, hi: Real, bins: usize) -> Vec<Real> {
+    let mut counts = vec![0.0; bins];
+    let width = (hi - lo) / bins as Real;
+    for x in xs {
+        let b =
+            if width > 0.0 { ((x - lo) / width).floor().clamp(0.0, (bins - 1) as Real) as usize } else { 0 };
+        counts[b] += 1.0;
+    }
+    counts
+}
