@@ -31,6 +31,7 @@ fn undivided() -> ParticleSet<2> {
 struct Divided {
     particles: ParticleSet<2>,
     rebalances: u64,
+    settlements: u64,
     halo: Vec<usize>,
     time: Real,
 }
@@ -47,15 +48,15 @@ fn divided(ranks: usize, options: Decomposition) -> Divided {
                         d.step().unwrap();
                     }
                     let halo = d.counts().halo;
-                    (d.gather().unwrap(), d.rebalances(), halo, d.solver().time())
+                    (d.gather().unwrap(), d.rebalances(), halo, d.solver().time(), d.settlements())
                 })
             })
             .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
     let halo = results.iter().map(|r| r.2).collect();
-    let (p, rebalances, _, time) = results.into_iter().next().unwrap();
-    Divided { particles: p.unwrap(), rebalances, halo, time }
+    let (p, rebalances, _, time, settlements) = results.into_iter().next().unwrap();
+    Divided { particles: p.unwrap(), rebalances, settlements, halo, time }
 }
 
 /// The largest differences of position (relative to the tank length), velocity (relative to
@@ -83,13 +84,19 @@ fn two_and_three_slabs_step_as_the_undivided_run() {
     let options = |every| Decomposition {
         axis: Some(0),
         halo_width: SUPPORT,
+        skin: 0.1 * SUPPORT,
         rebalance_above: 1.0,
         rebalance_every: every,
     };
     for (ranks, every) in [(2, 0), (3, 50)] {
         let d = divided(ranks, options(every));
         let diff = differences(&whole, &d.particles);
-        println!("{ranks} ranks: halo {:?}, rebalances {}, differences {diff:?}", d.halo, d.rebalances);
+        println!(
+            "{ranks} ranks: halo {:?}, rebalances {}, settlements {}, differences {diff:?}",
+            d.halo, d.rebalances, d.settlements
+        );
+        // The halo is refreshed in place between settlements (the skin is 10% of the support).
+        assert!(d.settlements > 1 && d.settlements < STEPS as u64 / 2, "settlements {}", d.settlements);
         assert!(d.halo.iter().all(|&h| h > 0), "every rank holds a halo: {:?}", d.halo);
         assert_eq!(d.rebalances, (STEPS as u64).checked_div(every).unwrap_or(0));
         assert!(d.time > 0.0);
@@ -104,8 +111,13 @@ fn two_and_three_slabs_step_as_the_undivided_run() {
 #[test]
 fn a_halo_short_of_the_support_is_seen() {
     let whole = undivided();
-    let short =
-        Decomposition { axis: Some(0), halo_width: 0.5 * SUPPORT, rebalance_above: 1.0, rebalance_every: 0 };
+    let short = Decomposition {
+        axis: Some(0),
+        halo_width: 0.5 * SUPPORT,
+        skin: 0.0,
+        rebalance_above: 1.0,
+        rebalance_every: 0,
+    };
     let diff = differences(&whole, &divided(2, short).particles);
     println!("halo of half the support: differences {diff:?}");
     assert!(diff[2] > 1e-6, "a cut halo went unseen: {diff:?}");

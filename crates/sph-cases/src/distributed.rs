@@ -100,7 +100,9 @@ pub fn run<const D: usize, C: Communicator + 'static>(
     let (rank, ranks) = (comm.rank(), comm.size());
     let (solver, _) = build::solver::<D>(case)?;
     let halo_width = halo_width(case, solver.particles());
-    let options = Decomposition { axis: None, halo_width, rebalance_above: 1.1, rebalance_every: 100 };
+    // The skin of the solver's own neighbour list: a settlement about as often as it rebuilds.
+    let skin = 0.1 * case.kernel.support() * case.h_over_dp * case.dp;
+    let options = Decomposition { axis: None, halo_width, skin, rebalance_above: 1.1, rebalance_every: 100 };
     let mut d = Distributed::new(comm, solver, options)?;
     let dir = &opts.out_dir;
     if rank == 0 {

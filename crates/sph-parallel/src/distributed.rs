@@ -20,6 +20,11 @@ pub struct Decomposition {
     /// neighbour's own neighbourhood (Adami walls, shifting), and mDBC's longest mirror vector
     /// on top.
     pub halo_width: Real,
+    /// How far a particle may move before the halo and the owners are settled again, m. The
+    /// halo reaches `halo_width + skin`; between settlements the same halo rows are refreshed
+    /// in place, so each rank's neighbour list (and its own skin) is reused as in one
+    /// process. 0 settles after every step.
+    pub skin: Real,
     /// Move the cuts when the largest rank holds more than this times the mean count.
     pub rebalance_above: Real,
     /// Look at the balance every this many steps (0: never rebalance).
@@ -60,6 +65,14 @@ pub struct Distributed<const D: usize, C: Communicator> {
     options: Decomposition,
     counts: RankCounts,
     rebalances: u64,
+    /// Owned rows sent to each rank at the last settlement, and the first row and count of
+    /// the halo each rank sent here.
+    sent: Vec<Vec<usize>>,
+    received: Vec<(usize, usize)>,
+    /// Owned positions at the last settlement, and the set's generation after it.
+    reference: Vec<Vector<D>>,
+    generation: u64,
+    settlements: u64,
 }
 
 impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
@@ -70,6 +83,9 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         let halo_width = options.halo_width;
         if !(halo_width.is_finite() && halo_width > 0.0) {
             return Err(ParallelError::config("halo_width", halo_width, "a finite length > 0"));
+        }
+        if !(options.skin.is_finite() && options.skin >= 0.0) {
+            return Err(ParallelError::config("skin", options.skin, "a finite length >= 0"));
         }
         if options.rebalance_above.is_nan() || options.rebalance_above < 1.0 {
             return Err(ParallelError::config("rebalance_above", options.rebalance_above, "a ratio >= 1"));
@@ -105,6 +121,11 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
             options,
             counts: RankCounts::default(),
             rebalances: 0,
+            sent: Vec::new(),
+            received: Vec::new(),
+            reference: Vec::new(),
+            generation: 0,
+            settlements: 0,
         };
         d.refresh_halo();
         Ok(d)
@@ -120,14 +141,58 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
             (Err(e), _) => return Err(e.into()),
             (Ok(_), true) => return Err(ParallelError::PeerFailed { step: self.solver.steps() }),
         };
+        let every = self.options.rebalance_every;
+        let rebalance_due = every > 0 && self.solver.steps().is_multiple_of(every);
+        // Settle (new owners, a new halo) when a particle anywhere has moved half the skin, or
+        // the set was reordered or changed, or the balance is due; else refresh in place.
+        let p = self.solver.particles();
+        let changed = p.generation() != self.generation;
+        let moved = if changed {
+            Real::INFINITY
+        } else {
+            p.positions().iter().zip(&self.reference).map(|(x, r)| (x - r).norm()).fold(0.0, Real::max)
+        };
+        let settle = rebalance_due || -self.comm().min(-moved) > 0.5 * self.options.skin;
+        if !settle {
+            self.refresh_in_place()?;
+            return Ok(dt);
+        }
         self.drop_halo();
         self.migrate();
-        let every = self.options.rebalance_every;
-        if every > 0 && self.solver.steps().is_multiple_of(every) && self.rebalance()? {
+        if rebalance_due && self.rebalance()? {
             self.migrate();
         }
         self.refresh_halo();
         Ok(dt)
+    }
+
+    /// Sends the rows of the last settlement again and writes what arrives over the halo rows
+    /// it filled: the same particles, their new state.
+    fn refresh_in_place(&mut self) -> Result<(), ParallelError> {
+        let p = self.solver.particles();
+        let send: Vec<Vec<u8>> = self
+            .sent
+            .iter()
+            .map(|rows| {
+                let mut b = Vec::new();
+                if !rows.is_empty() {
+                    p.encode_rows(rows, &mut b);
+                }
+                b
+            })
+            .collect();
+        let got = self.comm().exchange(send);
+        let halo = self.halo;
+        let p = self.solver.particles_mut();
+        for (s, block) in got.iter().enumerate() {
+            let (at, n) = self.received[s];
+            if n == 0 {
+                continue;
+            }
+            p.overwrite_encoded(at, block)?;
+            p.scalar_mut(halo)[at..at + n].fill(1.0);
+        }
+        Ok(())
     }
 
     /// The rank's solver (its particles include the halo; see [`HALO_FIELD`]).
@@ -148,6 +213,12 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
     /// How many times the cuts have moved.
     pub fn rebalances(&self) -> u64 {
         self.rebalances
+    }
+
+    /// How many times owners and halo were settled (the start included); the other steps
+    /// refreshed the halo in place.
+    pub fn settlements(&self) -> u64 {
+        self.settlements
     }
 
     /// The halo's reach from each cut, m.
@@ -223,21 +294,27 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         let mut out: Vec<Vec<usize>> = vec![Vec::new(); self.size];
         for (i, x) in p.positions().iter().enumerate() {
             for (d, rows) in out.iter_mut().enumerate() {
-                if d != self.rank && self.slabs.distance(d, x[axis]) < self.halo_width {
+                if d != self.rank && self.slabs.distance(d, x[axis]) < self.halo_width + self.options.skin {
                     rows.push(i);
                 }
             }
         }
         let owned = p.len();
-        self.send_and_append(&out, true);
-        let halo = self.solver.particles().len() - owned;
+        self.received = self.send_and_append(&out, true);
+        self.sent = out;
+        let p = self.solver.particles();
+        self.reference = p.positions()[..owned].to_vec();
+        self.generation = p.generation();
+        self.settlements += 1;
+        let halo = p.len() - owned;
         let all = self.comm().sum(&[owned as Real]);
         let max = self.comm().all_gather(&[owned as Real]).iter().map(|v| v[0]).fold(0.0, Real::max);
         self.counts = RankCounts { owned, halo, max_owned: max as usize, total: all[0] as usize };
     }
 
     /// Encodes the rows for each rank, exchanges and appends what arrives (as halo or owned).
-    fn send_and_append(&mut self, out: &[Vec<usize>], as_halo: bool) {
+    /// Returns the first row and the count of what each rank sent.
+    fn send_and_append(&mut self, out: &[Vec<usize>], as_halo: bool) -> Vec<(usize, usize)> {
         let p = self.solver.particles();
         let send: Vec<Vec<u8>> = out
             .iter()
@@ -253,17 +330,20 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         let got = self.comm().exchange(send);
         let halo = self.halo;
         let p = self.solver.particles_mut();
+        let mut ranges = vec![(p.len(), 0); self.size];
         for (s, b) in got.iter().enumerate() {
             if s == self.rank {
                 continue;
             }
             let start = p.len();
             // Same case, same fields on every rank: a block that does not fit is a bug.
-            p.append_encoded(b).expect("ranks of one run share their particle fields");
+            let n = p.append_encoded(b).expect("ranks of one run share their particle fields");
+            ranges[s] = (start, n);
             if as_halo {
                 p.scalar_mut(halo)[start..].fill(1.0);
             }
         }
+        ranges
     }
 
     /// Moves the cuts when the largest rank holds more than the threshold times the mean.

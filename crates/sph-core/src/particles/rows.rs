@@ -119,6 +119,70 @@ impl<const D: usize> ParticleSet<D> {
     }
 }
 
+impl<const D: usize> ParticleSet<D> {
+    /// Writes the rows of one block that [`ParticleSet::encode_rows`] wrote over the rows
+    /// from `at` on, which must hold the same particles (the same ids, in order): a halo
+    /// refreshed in place, so the set's structure, its generation and a neighbour list built
+    /// on it stay as they are. Returns the number of rows written; nothing is written on error.
+    pub fn overwrite_encoded(&mut self, at: usize, bytes: &[u8]) -> Result<usize> {
+        let mut rows = self.clone_empty();
+        let n = rows.append_encoded(bytes)?;
+        if at.checked_add(n).is_none_or(|end| end > self.len()) {
+            return Err(CoreError::invalid(
+                "encoded particles",
+                format!("{n} rows from row {at}"),
+                "rows inside the set",
+            ));
+        }
+        if let Some(k) = (0..n).find(|&k| rows.id[k] != self.id[at + k]) {
+            return Err(CoreError::invalid(
+                "encoded particles",
+                format!("id {} where row {} holds id {}", rows.id[k].0, at + k, self.id[at + k].0),
+                "the particles the rows already hold",
+            ));
+        }
+        let Self {
+            position,
+            velocity,
+            mass,
+            density,
+            pressure,
+            smoothing_length,
+            kind,
+            id: _,
+            scalars,
+            vectors,
+            next_id: _,
+            generation: _,
+            scratch_flags: _,
+            scratch_index: _,
+        } = self;
+        let r = at..at + n;
+        position[r.clone()].copy_from_slice(&rows.position);
+        velocity[r.clone()].copy_from_slice(&rows.velocity);
+        mass[r.clone()].copy_from_slice(&rows.mass);
+        density[r.clone()].copy_from_slice(&rows.density);
+        pressure[r.clone()].copy_from_slice(&rows.pressure);
+        smoothing_length[r.clone()].copy_from_slice(&rows.smoothing_length);
+        kind[r.clone()].copy_from_slice(&rows.kind);
+        for ((_, c), (_, v)) in scalars.iter_mut().zip(&rows.scalars) {
+            c[r.clone()].copy_from_slice(v);
+        }
+        for ((_, c), (_, v)) in vectors.iter_mut().zip(&rows.vectors) {
+            c[r.clone()].copy_from_slice(v);
+        }
+        Ok(n)
+    }
+
+    /// An empty set with the same extra fields.
+    fn clone_empty(&self) -> Self {
+        let mut s = Self::new();
+        s.scalars = self.scalars.iter().map(|(n, _)| (n.clone(), Vec::new())).collect();
+        s.vectors = self.vectors.iter().map(|(n, _)| (n.clone(), Vec::new())).collect();
+        s
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -168,6 +232,23 @@ mod tests {
         }
         // The counter moves past the ids that arrived, so a new particle gets a fresh one.
         assert_eq!(to.next_id(), ParticleId(5));
+    }
+
+    #[test]
+    fn rows_overwritten_in_place_keep_the_structure_and_refuse_other_ids() {
+        let mut from = set();
+        from.positions_mut()[3].x = 42.0;
+        let mut bytes = Vec::new();
+        from.encode_rows(&[3, 4], &mut bytes);
+        let mut to = set();
+        let generation = to.generation();
+        assert_eq!(to.overwrite_encoded(3, &bytes).unwrap(), 2);
+        assert_eq!(to.positions()[3].x, 42.0);
+        assert_eq!(to.generation(), generation, "no structural change");
+        let e = to.overwrite_encoded(2, &bytes).unwrap_err().to_string();
+        assert!(e.contains("id 3 where row 2 holds id 2"), "{e}");
+        let e = to.overwrite_encoded(4, &bytes).unwrap_err().to_string();
+        assert!(e.contains("2 rows from row 4"), "{e}");
     }
 
     #[test]
