@@ -85,6 +85,7 @@ fn two_and_three_slabs_step_as_the_undivided_run() {
         axis: Some(0),
         halo_width: SUPPORT,
         skin: 0.1 * SUPPORT,
+        wall_weight: 0.0,
         rebalance_above: 1.0,
         rebalance_every: every,
     };
@@ -95,8 +96,10 @@ fn two_and_three_slabs_step_as_the_undivided_run() {
             "{ranks} ranks: halo {:?}, rebalances {}, settlements {}, differences {diff:?}",
             d.halo, d.rebalances, d.settlements
         );
-        // The halo is refreshed in place between settlements (the skin is 10% of the support).
-        assert!(d.settlements > 1 && d.settlements < STEPS as u64 / 2, "settlements {}", d.settlements);
+        // The halo is refreshed in place between settlements (the skin is 10% of the support),
+        // and a reordering (every 20 steps) is followed by id, not settled: fewer settlements
+        // than reorderings.
+        assert!(d.settlements > 1 && d.settlements < STEPS as u64 / 20, "settlements {}", d.settlements);
         assert!(d.halo.iter().all(|&h| h > 0), "every rank holds a halo: {:?}", d.halo);
         assert_eq!(d.rebalances, (STEPS as u64).checked_div(every).unwrap_or(0));
         assert!(d.time > 0.0);
@@ -115,6 +118,7 @@ fn a_halo_short_of_the_support_is_seen() {
         axis: Some(0),
         halo_width: 0.5 * SUPPORT,
         skin: 0.0,
+        wall_weight: 0.0,
         rebalance_above: 1.0,
         rebalance_every: 0,
     };

@@ -102,7 +102,17 @@ pub fn run<const D: usize, C: Communicator + 'static>(
     let halo_width = halo_width(case, solver.particles());
     // The skin of the solver's own neighbour list: a settlement about as often as it rebuilds.
     let skin = 0.1 * case.kernel.support() * case.h_over_dp * case.dp;
-    let options = Decomposition { axis: None, halo_width, skin, rebalance_above: 1.1, rebalance_every: 100 };
+    // The cuts balance the fluid alone: on the 3D benchmark on two ranks, weighting a wall
+    // particle 0.3 or 1 took 34 s and 40 s against 30 s (docs/performance.md).
+    let wall_weight = 0.0;
+    let options = Decomposition {
+        axis: None,
+        halo_width,
+        skin,
+        wall_weight,
+        rebalance_above: 1.1,
+        rebalance_every: 100,
+    };
     let mut d = Distributed::new(comm, solver, options)?;
     let dir = &opts.out_dir;
     if rank == 0 {

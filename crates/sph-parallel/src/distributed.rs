@@ -25,7 +25,10 @@ pub struct Decomposition {
     /// in place, so each rank's neighbour list (and its own skin) is reused as in one
     /// process. 0 settles after every step.
     pub skin: Real,
-    /// Move the cuts when the largest rank holds more than this times the mean count.
+    /// The weight of a wall particle in the balance, against 1 for a fluid particle (0: the
+    /// cuts balance the fluid alone).
+    pub wall_weight: Real,
+    /// Move the cuts when the largest rank holds more than this times the mean load.
     pub rebalance_above: Real,
     /// Look at the balance every this many steps (0: never rebalance).
     pub rebalance_every: u64,
@@ -65,12 +68,13 @@ pub struct Distributed<const D: usize, C: Communicator> {
     options: Decomposition,
     counts: RankCounts,
     rebalances: u64,
-    /// Owned rows sent to each rank at the last settlement, and the first row and count of
-    /// the halo each rank sent here.
+    /// The owned rows sent to each rank at the last settlement, and the rows of the halo each
+    /// rank sent here, in the order of their blocks (as they stand after any reordering).
     sent: Vec<Vec<usize>>,
-    received: Vec<(usize, usize)>,
-    /// Owned positions at the last settlement, and the set's generation after it.
+    received: Vec<Vec<usize>>,
+    /// The positions at the last settlement, row by row, and the set's generation since.
     reference: Vec<Vector<D>>,
+    ids: Vec<u64>,
     generation: u64,
     settlements: u64,
 }
@@ -83,6 +87,9 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         let halo_width = options.halo_width;
         if !(halo_width.is_finite() && halo_width > 0.0) {
             return Err(ParallelError::config("halo_width", halo_width, "a finite length > 0"));
+        }
+        if !(options.wall_weight.is_finite() && options.wall_weight >= 0.0) {
+            return Err(ParallelError::config("wall_weight", options.wall_weight, "a finite weight >= 0"));
         }
         if !(options.skin.is_finite() && options.skin >= 0.0) {
             return Err(ParallelError::config("skin", options.skin, "a finite length >= 0"));
@@ -105,7 +112,7 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
             ));
         }
         let p = solver.particles_mut();
-        let slabs = local_cuts(p, axis, size)?;
+        let slabs = local_cuts(p, axis, size, options.wall_weight)?;
         let elsewhere: Vec<bool> = p.positions().iter().map(|x| slabs.owner(x[axis]) != rank).collect();
         p.remove_where(|i| elsewhere[i]);
         let comm = Arc::new(Mutex::new(comm));
@@ -124,6 +131,7 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
             sent: Vec::new(),
             received: Vec::new(),
             reference: Vec::new(),
+            ids: Vec::new(),
             generation: 0,
             settlements: 0,
         };
@@ -145,12 +153,13 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         let rebalance_due = every > 0 && self.solver.steps().is_multiple_of(every);
         // Settle (new owners, a new halo) when a particle anywhere has moved half the skin, or
         // the set was reordered or changed, or the balance is due; else refresh in place.
+        // A reordering (the solver sorts by cell every few steps) moves rows, not particles.
+        let kept = self.solver.particles().generation() == self.generation || self.follow_reordering();
         let p = self.solver.particles();
-        let changed = p.generation() != self.generation;
-        let moved = if changed {
-            Real::INFINITY
-        } else {
+        let moved = if kept {
             p.positions().iter().zip(&self.reference).map(|(x, r)| (x - r).norm()).fold(0.0, Real::max)
+        } else {
+            Real::INFINITY
         };
         let settle = rebalance_due || -self.comm().min(-moved) > 0.5 * self.options.skin;
         if !settle {
@@ -184,15 +193,41 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         let got = self.comm().exchange(send);
         let halo = self.halo;
         let p = self.solver.particles_mut();
-        for (s, block) in got.iter().enumerate() {
-            let (at, n) = self.received[s];
-            if n == 0 {
+        for (rows, block) in self.received.iter().zip(&got) {
+            if rows.is_empty() {
                 continue;
             }
-            p.overwrite_encoded(at, block)?;
-            p.scalar_mut(halo)[at..at + n].fill(1.0);
+            p.overwrite_encoded(rows, block)?;
+            let flag = p.scalar_mut(halo);
+            rows.iter().for_each(|&i| flag[i] = 1.0);
         }
         Ok(())
+    }
+
+    /// After the solver reordered the rows, finds the rows of the last settlement again by
+    /// their ids; false (settle afresh) if the set is no longer the same particles.
+    fn follow_reordering(&mut self) -> bool {
+        let p = self.solver.particles();
+        if p.len() != self.reference.len() || self.ids.len() != p.len() {
+            return false;
+        }
+        let at: std::collections::HashMap<u64, usize> =
+            p.ids().iter().enumerate().map(|(i, id)| (id.0, i)).collect();
+        let Some(new_of_old) = self.ids.iter().map(|id| at.get(id).copied()).collect::<Option<Vec<usize>>>()
+        else {
+            return false;
+        };
+        let mut reference = vec![Vector::<D>::zeros(); p.len()];
+        for (old, &new) in new_of_old.iter().enumerate() {
+            reference[new] = self.reference[old];
+        }
+        self.reference = reference;
+        for rows in self.sent.iter_mut().chain(self.received.iter_mut()) {
+            rows.iter_mut().for_each(|i| *i = new_of_old[*i]);
+        }
+        self.ids = p.ids().iter().map(|id| id.0).collect();
+        self.generation = p.generation();
+        true
     }
 
     /// The rank's solver (its particles include the halo; see [`HALO_FIELD`]).
@@ -303,7 +338,8 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         self.received = self.send_and_append(&out, true);
         self.sent = out;
         let p = self.solver.particles();
-        self.reference = p.positions()[..owned].to_vec();
+        self.reference = p.positions().to_vec();
+        self.ids = p.ids().iter().map(|id| id.0).collect();
         self.generation = p.generation();
         self.settlements += 1;
         let halo = p.len() - owned;
@@ -313,8 +349,8 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
     }
 
     /// Encodes the rows for each rank, exchanges and appends what arrives (as halo or owned).
-    /// Returns the first row and the count of what each rank sent.
-    fn send_and_append(&mut self, out: &[Vec<usize>], as_halo: bool) -> Vec<(usize, usize)> {
+    /// Returns the rows that what each rank sent now fills.
+    fn send_and_append(&mut self, out: &[Vec<usize>], as_halo: bool) -> Vec<Vec<usize>> {
         let p = self.solver.particles();
         let send: Vec<Vec<u8>> = out
             .iter()
@@ -330,7 +366,7 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         let got = self.comm().exchange(send);
         let halo = self.halo;
         let p = self.solver.particles_mut();
-        let mut ranges = vec![(p.len(), 0); self.size];
+        let mut ranges = vec![Vec::new(); self.size];
         for (s, b) in got.iter().enumerate() {
             if s == self.rank {
                 continue;
@@ -338,7 +374,7 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
             let start = p.len();
             // Same case, same fields on every rank: a block that does not fit is a bug.
             let n = p.append_encoded(b).expect("ranks of one run share their particle fields");
-            ranges[s] = (start, n);
+            ranges[s] = (start..start + n).collect();
             if as_halo {
                 p.scalar_mut(halo)[start..].fill(1.0);
             }
@@ -350,19 +386,20 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
     /// Returns whether they moved.
     fn rebalance(&mut self) -> Result<bool, ParallelError> {
         let axis = self.slabs.axis();
-        let xs = moving(self.solver.particles(), axis);
-        let counts = self.comm().all_gather(&[xs.len() as Real]);
+        let xs = load(self.solver.particles(), axis, self.options.wall_weight);
+        let counts = self.comm().all_gather(&[xs.iter().map(|&(_, w)| w).sum::<Real>()]);
         let max = counts.iter().map(|v| v[0]).fold(0.0, Real::max);
         let mean = counts.iter().map(|v| v[0]).sum::<Real>() / self.size as Real;
         if max <= self.options.rebalance_above * mean {
             return Ok(false);
         }
-        let lo = self.comm().min(xs.iter().copied().fold(Real::INFINITY, Real::min));
-        let hi = -self.comm().min(-xs.iter().copied().fold(Real::NEG_INFINITY, Real::max));
+        let (lo, hi) = span(&xs);
+        let lo = self.comm().min(lo);
+        let hi = -self.comm().min(-hi);
         if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
             return Ok(false);
         }
-        let local = histogram(xs.into_iter(), lo, hi, Slabs::bins(self.size));
+        let local = histogram(&xs, lo, hi, Slabs::bins(self.size));
         let global = self.comm().sum(&local);
         self.slabs = Slabs::balanced(axis, lo, hi, &global, self.size)?;
         self.rebalances += 1;
@@ -381,41 +418,55 @@ fn longest_axis<const D: usize>(x: &[Vector<D>]) -> usize {
 }
 
 /// Cuts from the whole set, which every rank holds at the start (the same on every rank).
-fn local_cuts<const D: usize>(p: &ParticleSet<D>, axis: usize, size: usize) -> Result<Slabs, ParallelError> {
+fn local_cuts<const D: usize>(
+    p: &ParticleSet<D>,
+    axis: usize,
+    size: usize,
+    wall_weight: Real,
+) -> Result<Slabs, ParallelError> {
     if size == 1 {
         return Slabs::new(axis, Vec::new());
     }
-    let xs = moving(p, axis);
-    let lo = xs.iter().copied().fold(Real::INFINITY, Real::min);
-    let hi = xs.iter().copied().fold(Real::NEG_INFINITY, Real::max);
+    let xs = load(p, axis, wall_weight);
+    let (lo, hi) = span(&xs);
     if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
         return Err(ParallelError::Decomposition(format!(
-            "the fluid spans no length along axis {axis}: nothing to divide among {size} ranks"
+            "the particles span no length along axis {axis}: nothing to divide among {size} ranks"
         )));
     }
-    let counts = histogram(xs.into_iter(), lo, hi, Slabs::bins(size));
+    let counts = histogram(&xs, lo, hi, Slabs::bins(size));
     Slabs::balanced(axis, lo, hi, &counts, size)
 }
 
-/// The coordinates along `axis` of the particles that move with the flow (fluid and buffer),
-/// which the cuts balance: a wall particle costs little and nothing at all with no fluid near
-/// (its neighbour row is built from the fluid's), so the fluid is the load.
-fn moving<const D: usize>(p: &ParticleSet<D>, axis: usize) -> Vec<Real> {
+/// The coordinate along `axis` and the weight of each particle this rank owns, which the cuts
+/// balance: 1 for fluid and buffer particles, `wall_weight` for wall particles (a wall
+/// particle's row is built from the fluid's and holds only fluid, so it costs less, but its
+/// per-particle passes cost something even with no fluid near).
+fn load<const D: usize>(p: &ParticleSet<D>, axis: usize, wall_weight: Real) -> Vec<(Real, Real)> {
     let h = p.scalar_field(HALO_FIELD).map(|f| p.scalar(f));
     (0..p.len())
-        .filter(|&i| p.kinds()[i] != ParticleKind::Boundary && h.is_none_or(|h| h[i] == 0.0))
-        .map(|i| p.positions()[i][axis])
+        .filter(|&i| h.is_none_or(|h| h[i] == 0.0))
+        .map(|i| {
+            (p.positions()[i][axis], if p.kinds()[i] == ParticleKind::Boundary { wall_weight } else { 1.0 })
+        })
+        .filter(|&(_, w)| w > 0.0)
         .collect()
 }
 
-/// Counts of `xs` in `bins` equal bins over `lo .. hi` (the upper end in the last bin).
-fn histogram(xs: impl Iterator<Item = Real>, lo: Real, hi: Real, bins: usize) -> Vec<Real> {
+/// The weights of `xs` summed in `bins` equal bins over `lo .. hi` (the upper end in the last
+/// bin).
+fn histogram(xs: &[(Real, Real)], lo: Real, hi: Real, bins: usize) -> Vec<Real> {
     let mut counts = vec![0.0; bins];
     let width = (hi - lo) / bins as Real;
-    for x in xs {
+    for &(x, w) in xs {
         let b =
             if width > 0.0 { ((x - lo) / width).floor().clamp(0.0, (bins - 1) as Real) as usize } else { 0 };
-        counts[b] += 1.0;
+        counts[b] += w;
     }
     counts
+}
+
+/// The extent of the loaded coordinates.
+fn span(xs: &[(Real, Real)]) -> (Real, Real) {
+    xs.iter().fold((Real::INFINITY, Real::NEG_INFINITY), |(a, b), &(x, _)| (a.min(x), b.max(x)))
 }

@@ -120,24 +120,24 @@ impl<const D: usize> ParticleSet<D> {
 }
 
 impl<const D: usize> ParticleSet<D> {
-    /// Writes the rows of one block that [`ParticleSet::encode_rows`] wrote over the rows
-    /// from `at` on, which must hold the same particles (the same ids, in order): a halo
+    /// Writes the rows of one block that [`ParticleSet::encode_rows`] wrote over the rows at
+    /// `rows`, which must hold the same particles (the same ids, in that order): a halo
     /// refreshed in place, so the set's structure, its generation and a neighbour list built
     /// on it stay as they are. Returns the number of rows written; nothing is written on error.
-    pub fn overwrite_encoded(&mut self, at: usize, bytes: &[u8]) -> Result<usize> {
-        let mut rows = self.clone_empty();
-        let n = rows.append_encoded(bytes)?;
-        if at.checked_add(n).is_none_or(|end| end > self.len()) {
+    pub fn overwrite_encoded(&mut self, rows: &[usize], bytes: &[u8]) -> Result<usize> {
+        let mut new = self.clone_empty();
+        let n = new.append_encoded(bytes)?;
+        if n != rows.len() || rows.iter().any(|&i| i >= self.len()) {
             return Err(CoreError::invalid(
                 "encoded particles",
-                format!("{n} rows from row {at}"),
-                "rows inside the set",
+                format!("{n} rows for {} places in a set of {}", rows.len(), self.len()),
+                "one place inside the set per row",
             ));
         }
-        if let Some(k) = (0..n).find(|&k| rows.id[k] != self.id[at + k]) {
+        if let Some((k, &i)) = rows.iter().enumerate().find(|&(k, &i)| new.id[k] != self.id[i]) {
             return Err(CoreError::invalid(
                 "encoded particles",
-                format!("id {} where row {} holds id {}", rows.id[k].0, at + k, self.id[at + k].0),
+                format!("id {} where row {i} holds id {}", new.id[k].0, self.id[i].0),
                 "the particles the rows already hold",
             ));
         }
@@ -157,19 +157,20 @@ impl<const D: usize> ParticleSet<D> {
             scratch_flags: _,
             scratch_index: _,
         } = self;
-        let r = at..at + n;
-        position[r.clone()].copy_from_slice(&rows.position);
-        velocity[r.clone()].copy_from_slice(&rows.velocity);
-        mass[r.clone()].copy_from_slice(&rows.mass);
-        density[r.clone()].copy_from_slice(&rows.density);
-        pressure[r.clone()].copy_from_slice(&rows.pressure);
-        smoothing_length[r.clone()].copy_from_slice(&rows.smoothing_length);
-        kind[r.clone()].copy_from_slice(&rows.kind);
-        for ((_, c), (_, v)) in scalars.iter_mut().zip(&rows.scalars) {
-            c[r.clone()].copy_from_slice(v);
-        }
-        for ((_, c), (_, v)) in vectors.iter_mut().zip(&rows.vectors) {
-            c[r.clone()].copy_from_slice(v);
+        for (k, &i) in rows.iter().enumerate() {
+            position[i] = new.position[k];
+            velocity[i] = new.velocity[k];
+            mass[i] = new.mass[k];
+            density[i] = new.density[k];
+            pressure[i] = new.pressure[k];
+            smoothing_length[i] = new.smoothing_length[k];
+            kind[i] = new.kind[k];
+            for ((_, c), (_, v)) in scalars.iter_mut().zip(&new.scalars) {
+                c[i] = v[k];
+            }
+            for ((_, c), (_, v)) in vectors.iter_mut().zip(&new.vectors) {
+                c[i] = v[k];
+            }
         }
         Ok(n)
     }
@@ -242,13 +243,13 @@ mod tests {
         from.encode_rows(&[3, 4], &mut bytes);
         let mut to = set();
         let generation = to.generation();
-        assert_eq!(to.overwrite_encoded(3, &bytes).unwrap(), 2);
+        assert_eq!(to.overwrite_encoded(&[3, 4], &bytes).unwrap(), 2);
         assert_eq!(to.positions()[3].x, 42.0);
         assert_eq!(to.generation(), generation, "no structural change");
-        let e = to.overwrite_encoded(2, &bytes).unwrap_err().to_string();
+        let e = to.overwrite_encoded(&[2, 4], &bytes).unwrap_err().to_string();
         assert!(e.contains("id 3 where row 2 holds id 2"), "{e}");
-        let e = to.overwrite_encoded(4, &bytes).unwrap_err().to_string();
-        assert!(e.contains("2 rows from row 4"), "{e}");
+        let e = to.overwrite_encoded(&[4, 5], &bytes).unwrap_err().to_string();
+        assert!(e.contains("2 rows for 2 places in a set of 5"), "{e}");
     }
 
     #[test]
