@@ -15,7 +15,7 @@ use crate::build;
 use crate::case::{BoundaryName, Case};
 use crate::run::RunOptions;
 use crate::CaseError;
-use sph_core::{ParticleKind, ParticleSet, Real, HALO_FIELD};
+use sph_core::{ParticleKind, ParticleSet, Real};
 use sph_io::{write_pvtu, write_vtu, CsvWriter, PvdSeries};
 use sph_parallel::{Communicator, Decomposition, Distributed};
 use std::time::Instant;
@@ -45,7 +45,7 @@ pub struct DistributedReport {
 /// positions), and for mDBC the longest mirror vector (its ghost nodes lie that far inside
 /// the fluid).
 pub fn halo_width<const D: usize>(case: &Case, particles: &ParticleSet<D>) -> Real {
-    let support = case.kernel.support() * case.h_over_dp * case.dp;
+    let support = case.kernel.support() * case.h();
     let second = matches!(case.boundary, BoundaryName::Mdbc | BoundaryName::Adami) || case.shifting.is_some();
     let mirror = match (case.boundary, particles.vector_field("wall_normal")) {
         (BoundaryName::Mdbc, Some(h)) => particles.vector(h).iter().map(|m| m.norm()).fold(0.0, Real::max),
@@ -101,7 +101,7 @@ pub fn run<const D: usize, C: Communicator + 'static>(
     let (solver, _) = build::solver::<D>(case)?;
     let halo_width = halo_width(case, solver.particles());
     // The skin of the solver's own neighbour list: a settlement about as often as it rebuilds.
-    let skin = 0.1 * case.kernel.support() * case.h_over_dp * case.dp;
+    let skin = 0.1 * case.kernel.support() * case.h();
     // The cuts balance the fluid alone: on the 3D benchmark on two ranks, weighting a wall
     // particle 0.3 or 1 took 34 s and 40 s against 30 s (docs/performance.md).
     let wall_weight = 0.0;
@@ -187,9 +187,10 @@ impl Books {
         if t >= self.next_row {
             self.next_row = t + case.diagnostics_interval;
             let p = d.solver().particles();
-            let own: Vec<usize> = owned(p);
-            let fluid: Vec<usize> =
-                own.iter().copied().filter(|&i| p.kinds()[i] == ParticleKind::Fluid).collect();
+            let fluid: Vec<usize> = {
+                let own = p.owns();
+                (0..p.len()).filter(|&i| own(i) && p.kinds()[i] == ParticleKind::Fluid).collect()
+            };
             let mass: Real = fluid.iter().map(|&i| p.masses()[i]).sum();
             let ke: Real =
                 fluid.iter().map(|&i| 0.5 * p.masses()[i] * p.velocities()[i].norm_squared()).sum();
@@ -229,9 +230,9 @@ impl Books {
         let ((rank, ranks), k) = (d.rank(), self.snapshots);
         self.snapshots += 1;
         let p = d.solver().particles();
+        let keep: Vec<bool> = (0..p.len()).map(p.owns()).collect();
         let mut own = p.clone();
-        let h = own.scalar_field(HALO_FIELD).map(|f| own.scalar(f).to_vec()).unwrap_or_default();
-        own.remove_where(|i| h.get(i).is_some_and(|&x| x != 0.0));
+        own.remove_where(|i| !keep[i]);
         let vtk = opts.out_dir.join("vtk");
         let piece = |r: usize| format!("particles_{k:05}_{r}.vtu");
         write_vtu(&vtk.join(piece(rank)), &own, d.solver().time())?;
@@ -244,10 +245,4 @@ impl Books {
         }
         Ok(())
     }
-}
-
-/// The particles a rank owns (not its halo copies).
-fn owned<const D: usize>(p: &ParticleSet<D>) -> Vec<usize> {
-    let h = p.scalar_field(HALO_FIELD).map(|f| p.scalar(f));
-    (0..p.len()).filter(|&i| h.is_none_or(|h| h[i] == 0.0)).collect()
 }

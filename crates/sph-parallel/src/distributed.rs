@@ -64,7 +64,6 @@ pub struct Distributed<const D: usize, C: Communicator> {
     solver: Solver<D>,
     slabs: Slabs,
     halo: FieldHandle,
-    halo_width: Real,
     options: Decomposition,
     counts: RankCounts,
     rebalances: u64,
@@ -124,7 +123,6 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
             solver,
             slabs,
             halo,
-            halo_width,
             options,
             counts: RankCounts::default(),
             rebalances: 0,
@@ -142,8 +140,12 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
     /// Advances one step on every rank; returns the step size, s (the same on every rank).
     pub fn step(&mut self) -> Result<Real, ParallelError> {
         let dt = self.solver.step();
-        // Every rank learns whether any failed, so none waits on a collective forever.
-        let failed = self.comm().min(if dt.is_ok() { 1.0 } else { 0.0 }) < 1.0;
+        let moved = if dt.is_ok() { self.moved() } else { 0.0 };
+        // One collective tells every rank whether any failed (so none waits on a collective
+        // forever) and how far a particle anywhere has moved since the last settlement.
+        let all = self.comm().all_gather(&[if dt.is_ok() { 1.0 } else { 0.0 }, moved]);
+        let failed = all.iter().any(|v| v[0] < 1.0);
+        let moved = all.iter().map(|v| v[1]).fold(0.0, Real::max);
         let dt = match (dt, failed) {
             (Ok(dt), false) => dt,
             (Err(e), _) => return Err(e.into()),
@@ -152,16 +154,8 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         let every = self.options.rebalance_every;
         let rebalance_due = every > 0 && self.solver.steps().is_multiple_of(every);
         // Settle (new owners, a new halo) when a particle anywhere has moved half the skin, or
-        // the set was reordered or changed, or the balance is due; else refresh in place.
-        // A reordering (the solver sorts by cell every few steps) moves rows, not particles.
-        let kept = self.solver.particles().generation() == self.generation || self.follow_reordering();
-        let p = self.solver.particles();
-        let moved = if kept {
-            p.positions().iter().zip(&self.reference).map(|(x, r)| (x - r).norm()).fold(0.0, Real::max)
-        } else {
-            Real::INFINITY
-        };
-        let settle = rebalance_due || -self.comm().min(-moved) > 0.5 * self.options.skin;
+        // the set changed, or the balance is due; else refresh in place.
+        let settle = rebalance_due || moved > 0.5 * self.options.skin;
         if !settle {
             self.refresh_in_place()?;
             return Ok(dt);
@@ -202,6 +196,17 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
             rows.iter().for_each(|&i| flag[i] = 1.0);
         }
         Ok(())
+    }
+
+    /// The largest distance a particle of this rank has moved since the last settlement
+    /// (infinite if the set is no longer the same particles). A reordering (the solver sorts
+    /// by cell every few steps) moves rows, not particles: it is followed by id.
+    fn moved(&mut self) -> Real {
+        if self.solver.particles().generation() != self.generation && !self.follow_reordering() {
+            return Real::INFINITY;
+        }
+        let p = self.solver.particles();
+        p.positions().iter().zip(&self.reference).map(|(x, r)| (x - r).norm()).fold(0.0, Real::max)
     }
 
     /// After the solver reordered the rows, finds the rows of the last settlement again by
@@ -258,7 +263,7 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
 
     /// The halo's reach from each cut, m.
     pub fn halo_width(&self) -> Real {
-        self.halo_width
+        self.options.halo_width
     }
 
     /// This rank and the number of ranks.
@@ -275,8 +280,8 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
     /// order); `None` on the other ranks. Every rank must call it.
     pub fn gather(&mut self) -> Result<Option<ParticleSet<D>>, ParallelError> {
         let p = self.solver.particles();
-        let h = p.scalar(self.halo);
-        let rows: Vec<usize> = (0..p.len()).filter(|&i| h[i] == 0.0).collect();
+        let own = p.owns();
+        let rows: Vec<usize> = (0..p.len()).filter(|&i| own(i)).collect();
         let mut block = Vec::new();
         p.encode_rows(&rows, &mut block);
         let mut send = vec![Vec::new(); self.size];
@@ -329,7 +334,9 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         let mut out: Vec<Vec<usize>> = vec![Vec::new(); self.size];
         for (i, x) in p.positions().iter().enumerate() {
             for (d, rows) in out.iter_mut().enumerate() {
-                if d != self.rank && self.slabs.distance(d, x[axis]) < self.halo_width + self.options.skin {
+                if d != self.rank
+                    && self.slabs.distance(d, x[axis]) < self.options.halo_width + self.options.skin
+                {
                     rows.push(i);
                 }
             }
@@ -343,9 +350,9 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         self.generation = p.generation();
         self.settlements += 1;
         let halo = p.len() - owned;
-        let all = self.comm().sum(&[owned as Real]);
-        let max = self.comm().all_gather(&[owned as Real]).iter().map(|v| v[0]).fold(0.0, Real::max);
-        self.counts = RankCounts { owned, halo, max_owned: max as usize, total: all[0] as usize };
+        let all = self.comm().all_gather(&[owned as Real]);
+        let (max, total) = all.iter().fold((0.0, 0.0), |(m, t): (Real, Real), v| (m.max(v[0]), t + v[0]));
+        self.counts = RankCounts { owned, halo, max_owned: max as usize, total: total as usize };
     }
 
     /// Encodes the rows for each rank, exchanges and appends what arrives (as halo or owned).
@@ -443,9 +450,9 @@ fn local_cuts<const D: usize>(
 /// particle's row is built from the fluid's and holds only fluid, so it costs less, but its
 /// per-particle passes cost something even with no fluid near).
 fn load<const D: usize>(p: &ParticleSet<D>, axis: usize, wall_weight: Real) -> Vec<(Real, Real)> {
-    let h = p.scalar_field(HALO_FIELD).map(|f| p.scalar(f));
+    let own = p.owns();
     (0..p.len())
-        .filter(|&i| h.is_none_or(|h| h[i] == 0.0))
+        .filter(|&i| own(i))
         .map(|i| {
             (p.positions()[i][axis], if p.kinds()[i] == ParticleKind::Boundary { wall_weight } else { 1.0 })
         })

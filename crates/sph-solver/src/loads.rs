@@ -114,8 +114,7 @@ impl<const D: usize> LoadSensor<D> {
         let Some(field) = self.field else { return };
         let body = particles.scalar(field);
         // A halo copy's load is counted by the process that owns the particle.
-        let halo = particles.scalar_field(sph_core::HALO_FIELD).map(|h| particles.scalar(h));
-        let own = |b: usize| halo.is_none_or(|h| h[b] == 0.0);
+        let own = particles.owns();
         self.wall_forces.resize(ctx.pos.len(), [Vector::<D>::zeros(); 3]);
         self.wall_forces.par_iter_mut().with_min_len(512).enumerate().for_each(|(b, f)| {
             *f = if ctx.kind[b] == ParticleKind::Boundary && body[b] > 0.0 && own(b) {

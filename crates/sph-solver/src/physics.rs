@@ -269,11 +269,11 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
         let visc = self.viscosity;
         // A halo copy's neighbourhood is cut at the edge of the halo: the process that owns the
         // particle limits the step by it.
-        let halo = particles.scalar_field(sph_core::HALO_FIELD).map(|h| particles.scalar(h));
+        let own = particles.owns();
         let dt = (0..kind.len())
             .into_par_iter()
             .with_min_len(1024)
-            .filter(|&i| kind[i] == ParticleKind::Fluid && halo.is_none_or(|h| h[i] == 0.0))
+            .filter(|&i| kind[i] == ParticleKind::Fluid && own(i))
             .map(|i| {
                 let h = hs[i];
                 let a = d.accel[i].norm();

@@ -3,12 +3,19 @@
 //! ids kept. A distributed run moves particles between slabs and copies halos with these.
 
 use super::{ParticleId, ParticleKind, ParticleSet};
-use crate::{CoreError, Real, Result, Vector};
+use crate::{CoreError, Real, Result, Vector, HALO_FIELD};
 
 /// The header of an encoded block: the words per row and the number of rows.
 const HEADER_WORDS: usize = 2;
 
 impl<const D: usize> ParticleSet<D> {
+    /// Whether particle `i` is this process's own, not a halo copy (field [`HALO_FIELD`]);
+    /// every particle of a set without that field. The field is looked up once, here.
+    pub fn owns(&self) -> impl Fn(usize) -> bool + Sync + '_ {
+        let halo = self.scalar_field(HALO_FIELD).map(|h| self.scalar(h));
+        move |i| halo.is_none_or(|h| h[i] == 0.0)
+    }
+
     /// The 64-bit words one encoded row takes: position, velocity, mass, density, pressure,
     /// smoothing length, kind, id, then each extra scalar and vector field.
     pub fn row_words(&self) -> usize {
