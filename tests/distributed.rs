@@ -21,7 +21,11 @@ fn case() -> sph_cases::case::Case {
 }
 
 fn undivided() -> ParticleSet<2> {
-    let (mut solver, _) = build::solver::<2>(&case()).unwrap();
+    undivided_run(&case())
+}
+
+fn undivided_run(case: &sph_cases::case::Case) -> ParticleSet<2> {
+    let (mut solver, _) = build::solver::<2>(case).unwrap();
     for _ in 0..STEPS {
         solver.step().unwrap();
     }
@@ -37,13 +41,25 @@ struct Divided {
 }
 
 fn divided(ranks: usize, options: Decomposition) -> Divided {
+    divided_run(&case(), ranks, |_| options)
+}
+
+/// The case divided among `ranks` threads, each with the options `options` gives for its
+/// solver, stepped STEPS times and gathered.
+fn divided_run(
+    case: &sph_cases::case::Case,
+    ranks: usize,
+    options: impl Fn(&sph_solver::Solver<2>) -> Decomposition + Sync,
+) -> Divided {
+    let options = &options;
     let results: Vec<_> = std::thread::scope(|s| {
         let handles: Vec<_> = ThreadRank::group(ranks)
             .into_iter()
             .map(|comm| {
                 s.spawn(move || {
-                    let (solver, _) = build::solver::<2>(&case()).unwrap();
-                    let mut d = Distributed::new(comm, solver, options).unwrap();
+                    let (solver, _) = build::solver::<2>(case).unwrap();
+                    let o = options(&solver);
+                    let mut d = Distributed::new(comm, solver, o).unwrap();
                     for _ in 0..STEPS {
                         d.step().unwrap();
                     }
@@ -62,19 +78,74 @@ fn divided(ranks: usize, options: Decomposition) -> Divided {
 /// The largest differences of position (relative to the tank length), velocity (relative to
 /// the largest speed) and density (relative to rho0), matched by id.
 fn differences(a: &ParticleSet<2>, b: &ParticleSet<2>) -> [Real; 3] {
+    differences_over(a, b, 0.4572)
+}
+
+fn differences_over(a: &ParticleSet<2>, b: &ParticleSet<2>, length: Real) -> [Real; 3] {
     assert_eq!(a.len(), b.len(), "particle counts");
+    assert_eq!(common::sorted_ids(a), common::sorted_ids(b), "the same particles (ids and kinds)");
     let index: std::collections::HashMap<u64, usize> =
         b.ids().iter().enumerate().map(|(k, id)| (id.0, k)).collect();
     let v_max = a.velocities().iter().map(|v| v.norm()).fold(0.0, Real::max);
-    assert!(v_max > 0.1, "the column has started to fall: {v_max} m/s");
+    assert!(v_max > 0.1, "the flow is moving: {v_max} m/s");
     let mut d = [0.0 as Real; 3];
     for i in 0..a.len() {
         let k = index[&a.ids()[i].0];
-        d[0] = d[0].max((a.positions()[i] - b.positions()[k]).norm() / 0.4572);
+        d[0] = d[0].max((a.positions()[i] - b.positions()[k]).norm() / length);
         d[1] = d[1].max((a.velocities()[i] - b.velocities()[k]).norm() / v_max);
         d[2] = d[2].max((a.densities()[i] - b.densities()[k]).abs() / 1000.0);
     }
     d
+}
+
+/// The options a distributed run of `case` takes (sph_cases::distributed::run), with the
+/// balance looked at every `every` steps.
+fn case_options(
+    case: &sph_cases::case::Case,
+    every: u64,
+) -> impl Fn(&sph_solver::Solver<2>) -> Decomposition + Sync + '_ {
+    move |solver| {
+        let support = case.kernel.support() * case.h();
+        Decomposition {
+            axis: Some(0),
+            halo_width: sph_cases::distributed::halo_width(case, solver.particles()),
+            skin: 0.1 * support,
+            wall_weight: 0.0,
+            rebalance_above: 1.0,
+            rebalance_every: every,
+        }
+    }
+}
+
+/// Towing tanks: an inlet that creates particles, an outlet that removes them, a body whose
+/// walls are set from the fluid (Adami). On 2 ranks the body lies in one slab; on 4 ranks
+/// the hydrofoil (x from 0.90 to 1.10 m) spans the first cut (near 0.93 m). Every rank keeps
+/// the inlet's books and creates the same particles with the same ids; the owner keeps each.
+#[test]
+fn towing_tanks_step_across_slabs_as_the_undivided_run() {
+    let foil = common::case_with("duncan_hydrofoil_2d.ron", &[("dp", "0.019818181818181818")]);
+    let cylinder = common::case_with("cylinder_re20_2d.ron", &[("dp", "0.016666666666666666")]);
+    for (name, case, length, ranks) in [("hydrofoil", &foil, 3.9, 4), ("cylinder", &cylinder, 2.7, 2)] {
+        let whole = undivided_run(case);
+        let d = divided_run(case, ranks, case_options(case, 50));
+        let diff = differences_over(&whole, &d.particles, length);
+        let cut = {
+            let (solver, _) = build::solver::<2>(case).unwrap();
+            solver.particles().len()
+        };
+        println!(
+            "{name}, {ranks} ranks: {} particles (from {cut}), halo {:?}, rebalances {}, settlements {}, differences {diff:?}",
+            whole.len(),
+            d.halo,
+            d.rebalances,
+            d.settlements
+        );
+        assert_ne!(whole.len(), cut, "{name}: particles came and went through the zones");
+        assert!(d.halo.iter().all(|&h| h > 0), "{name}: every rank holds a halo: {:?}", d.halo);
+        for (what, e) in ["position", "velocity", "density"].iter().zip(diff) {
+            assert!(e <= 1e-12, "{name}, {ranks} ranks: {what} differs by {e:e} (relative)");
+        }
+    }
 }
 
 #[test]
@@ -125,4 +196,60 @@ fn a_halo_short_of_the_support_is_seen() {
     let diff = differences(&whole, &divided(2, short).particles);
     println!("halo of half the support: differences {diff:?}");
     assert!(diff[2] > 1e-6, "a cut halo went unseen: {diff:?}");
+}
+
+/// A run in one process and the same run on four ranks (`sph_cases::distributed::run`, ranks
+/// as threads) write the same measures: `forces.csv` row by row, and the wave train's lift,
+/// drag and mean surface (the coarse hydrofoil, measured from 0.01 s over 0.06 s). The foil
+/// spans the first cut, so its load is a sum over two ranks. The loads are summed in another
+/// order, and the measures are taken from the particles gathered on rank 0: they agree to
+/// round-off, 1e-9 of the largest value.
+#[test]
+fn a_distributed_run_measures_what_one_process_measures() {
+    let case = common::case_with(
+        "duncan_hydrofoil_2d.ron",
+        &[
+            ("dp", "0.019818181818181818"),
+            ("end_time", "0.06"),
+            ("diagnostics_interval", "0.005"),
+            ("validation.steady_from", "0.01"),
+        ],
+    );
+    let cases = common::root().join("cases");
+    let one_opts = common::options("measures-one");
+    let one = sph_cases::run::run_case(&case, &cases, &one_opts).unwrap();
+    let opts = common::options("measures-two");
+    let reports: Vec<_> = std::thread::scope(|s| {
+        let handles: Vec<_> = ThreadRank::group(4)
+            .into_iter()
+            .map(|comm| {
+                let (case, cases, opts) = (&case, &cases, &opts);
+                s.spawn(move || sph_cases::distributed::run::<2, _>(case, cases, opts, comm).unwrap())
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let two = &reports[0];
+    assert_eq!(two.steps, one.steps, "steps");
+    let read = |dir: &std::path::Path| -> Vec<Vec<Real>> {
+        let text = std::fs::read_to_string(dir.join("forces.csv")).unwrap();
+        text.lines().skip(1).map(|l| l.split(',').map(|v| v.trim().parse().unwrap()).collect()).collect()
+    };
+    let (a, b) = (read(&one_opts.out_dir), read(&opts.out_dir));
+    assert!(a.len() > 5, "forces.csv has {} rows", a.len());
+    assert_eq!(a.len(), b.len(), "forces.csv rows");
+    let scale = a.iter().flatten().fold(0.0 as Real, |m, v| m.max(v.abs()));
+    let worst = a.iter().flatten().zip(b.iter().flatten()).map(|(x, y)| (x - y).abs()).fold(0.0, Real::max);
+    println!("forces.csv: {} rows, largest value {scale:.4e}, largest difference {worst:.3e}", a.len());
+    assert!(worst <= 1e-9 * scale, "forces.csv differs by {worst:e} (largest value {scale:e})");
+    let (w1, w2) = (one.waves.as_ref().unwrap(), two.findings.waves.as_ref().unwrap());
+    println!("lift {} / {} N/m, drag {} / {} N/m", w1.lift, w2.lift, w1.drag, w2.drag);
+    assert!(w1.lift.abs() > 1.0, "the foil carries a load: {} N/m", w1.lift);
+    for (what, x, y) in [("lift", w1.lift, w2.lift), ("drag", w1.drag, w2.drag)] {
+        assert!((x - y).abs() <= 1e-9 * w1.lift.abs().max(w1.drag.abs()), "{what}: {x} against {y}");
+    }
+    assert_eq!(w1.elevation.len(), w2.elevation.len(), "surface samples");
+    for (p, q) in w1.elevation.iter().zip(&w2.elevation) {
+        assert!(p.0 == q.0 && (p.1 - q.1).abs() <= 1e-9, "surface at x = {}: {} against {}", p.0, p.1, q.1);
+    }
 }

@@ -1,27 +1,37 @@
 //! A case run across ranks (crate `sph-parallel`): threads of this process through
 //! [`sph_parallel::ThreadRank`], or processes of an MPI job (`mpirun -n N sph-cases run`, with
-//! the `mpi` feature). Every rank builds the case and keeps its slab; rank 0 writes
-//! `diagnostics.csv` from sums over the ranks; each rank writes its own piece of every
-//! snapshot (`vtk/particles_NNNNN_R.vtu`) and rank 0 the `vtk/particles_NNNNN.pvtu` that
-//! ParaView opens as one data set, listed in `particles.pvd`.
+//! the `mpi` feature). Every rank builds the case and keeps its slab.
 //!
-//! What this first distributed run cannot do is refused with a message, never run silently
-//! wrong: open boundaries and refinement (they create particles, whose ids a rank cannot yet
-//! draw without clashing with another's). The outputs it does not write yet (gauges, body
-//! loads, the validation measures, checkpoints) are listed at the start
-//! ([`outputs_left_out`]).
+//! - Rank 0 writes `diagnostics.csv` from sums over the ranks.
+//! - Each rank writes its own piece of every snapshot (`vtk/particles_NNNNN_R.vtu`) and rank 0
+//!   the `vtk/particles_NNNNN.pvtu` that ParaView opens as one data set, listed in
+//!   `particles.pvd`.
+//! - The body loads and the open boundaries' books are summed over the ranks after every
+//!   step; the measures of the case (gauges, `forces.csv`, the wave train, the front and the
+//!   other validation measures, the final picture) are the observers of a run in one process,
+//!   on rank 0, which is sent every rank's particles when one of them is due. (A gather to one
+//!   rank: right for the cases of this repository, not for a run of 1e8 particles, whose
+//!   measures would have to be summed over the ranks instead.)
+//!
+//! What a distributed run cannot do is refused with a message, never run silently wrong:
+//! refinement (it creates particles from any fluid particle, whose ids a rank cannot yet draw
+//! without clashing with another's) and checkpoints ([`outputs_left_out`]).
 
 use crate::build;
 use crate::case::{BoundaryName, Case};
-use crate::run::RunOptions;
+use crate::run::{observers, Ending, Findings, ObserverSet, RunOptions, RunState, Schedule, Start};
 use crate::CaseError;
+use sph_boundary::open::Exchange;
 use sph_core::{ParticleKind, ParticleSet, Real};
 use sph_io::{write_pvtu, write_vtu, CsvWriter, PvdSeries};
 use sph_parallel::{Communicator, Decomposition, Distributed};
+use sph_refine::Ledger;
+use sph_solver::BodyLoad;
+use std::path::Path;
 use std::time::Instant;
 
-/// What a distributed run reports (the same on every rank).
-#[derive(Debug, Clone, PartialEq)]
+/// What a distributed run reports (the same on every rank, but for `findings`).
+#[derive(Debug, Clone)]
 pub struct DistributedReport {
     /// Ranks.
     pub ranks: usize,
@@ -37,13 +47,20 @@ pub struct DistributedReport {
     pub halo_fraction: Real,
     /// The cuts' moves during the run.
     pub rebalances: u64,
+    /// What the measures of the case found (rank 0; empty on the others).
+    pub findings: Findings,
 }
 
-/// How far a rank must see past its slab for this case, m: the kernel's support radius,
-/// twice that where a step reads a neighbour's own neighbourhood (mDBC and Adami set a wall
-/// particle from the fluid around it, shifting moves a particle by its neighbours' updated
-/// positions), and for mDBC the longest mirror vector (its ghost nodes lie that far inside
-/// the fluid).
+/// How far a rank must see past its slab for this case, m:
+/// - the kernel's support radius;
+/// - twice that where a step reads a neighbour's own neighbourhood (mDBC and Adami set a wall
+///   particle from the fluid around it, shifting moves a particle by its neighbours' updated
+///   positions), and for mDBC the longest mirror vector on top (its ghost nodes lie that far
+///   inside the fluid);
+/// - with open boundaries, one support and twice the thickest zone more: a buffer particle
+///   in the halo takes its values from the fluid around its mirror image across the zone's
+///   plane (up to twice the zone's thickness away), and a wall particle in the halo may read
+///   that buffer particle.
 pub fn halo_width<const D: usize>(case: &Case, particles: &ParticleSet<D>) -> Real {
     let support = case.kernel.support() * case.h();
     let second = matches!(case.boundary, BoundaryName::Mdbc | BoundaryName::Adami) || case.shifting.is_some();
@@ -51,48 +68,188 @@ pub fn halo_width<const D: usize>(case: &Case, particles: &ParticleSet<D>) -> Re
         (BoundaryName::Mdbc, Some(h)) => particles.vector(h).iter().map(|m| m.norm()).fold(0.0, Real::max),
         _ => 0.0,
     };
-    support * if second { 2.0 } else { 1.0 } + mirror
+    let zone = case
+        .geometry
+        .open_boundaries
+        .iter()
+        .map(|z| case.open_layers(z) as Real * case.dp)
+        .fold(0.0, Real::max);
+    let open = if zone > 0.0 { support + 2.0 * zone } else { 0.0 };
+    support * if second { 2.0 } else { 1.0 } + mirror + open
 }
 
-/// Refuses what a distributed run cannot run right yet, naming the field: open boundaries
-/// and refinement create particles, whose ids a rank cannot yet draw without clashing with
-/// another rank's.
+/// Refuses what a distributed run cannot run right yet, naming the field: refinement
+/// creates particles anywhere in the fluid, whose ids a rank cannot yet draw without
+/// clashing with another rank's.
 pub fn check_supported(case: &Case) -> Result<(), CaseError> {
-    let refuse = |field: &str, value: String| {
-        Err(CaseError::invalid(
-            field,
-            value,
-            "left out in a distributed run (not supported across ranks yet)",
-        ))
-    };
-    if !case.geometry.open_boundaries.is_empty() {
-        return refuse("geometry.open_boundaries", format!("{} zones", case.geometry.open_boundaries.len()));
-    }
     if case.refinement.is_some() {
-        return refuse("refinement", "Some(..)".into());
+        return Err(CaseError::invalid(
+            "refinement",
+            "Some(..)",
+            "left out in a distributed run (not supported across ranks yet)",
+        ));
     }
     Ok(())
 }
 
 /// The outputs of the case that a distributed run does not write yet (said at the start).
-pub fn outputs_left_out(case: &Case) -> Vec<&'static str> {
-    let mut out = Vec::new();
-    if !case.gauges.is_empty() {
-        out.push("gauges.csv");
-    }
-    if !case.geometry.bodies.is_empty() {
-        out.push("forces.csv (the bodies are walls as usual; their loads are not summed)");
-    }
-    if case.front.is_some() || case.validation.is_some() {
-        out.push("the front and the validation measures");
-    }
-    out.push("checkpoints");
-    out
+pub fn outputs_left_out(_case: &Case) -> Vec<&'static str> {
+    vec!["checkpoints"]
 }
 
-/// Runs a case on the rank `comm` is, to the end time (or `opts.max_steps`).
+/// What the observers on rank 0 read: every rank's particles as of the last gather, the
+/// loads and the books summed over the ranks after every step.
+struct Gathered<const D: usize> {
+    particles: ParticleSet<D>,
+    time: Real,
+    steps: u64,
+    last_dt: Real,
+    loads: Option<Vec<BodyLoad<D>>>,
+    exchanged: Exchange,
+    refined: Ledger,
+}
+
+impl<const D: usize> RunState<D> for Gathered<D> {
+    fn particles(&self) -> &ParticleSet<D> {
+        &self.particles
+    }
+
+    fn time(&self) -> Real {
+        self.time
+    }
+
+    fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    fn last_dt(&self) -> Real {
+        self.last_dt
+    }
+
+    fn body_loads(&self) -> Option<&[BodyLoad<D>]> {
+        self.loads.as_deref()
+    }
+
+    fn exchanged(&self) -> Exchange {
+        self.exchanged
+    }
+
+    fn refined(&self) -> Ledger {
+        self.refined
+    }
+}
+
+/// The words one body load takes in a sum over the ranks.
+const fn load_words(d: usize) -> usize {
+    3 * d + 3
+}
+
+/// The measures of a run: on rank 0 the observers and what they read; every rank calls
+/// [`Measures::after_step`] so that the sums and gathers meet.
+struct Measures<'a, const D: usize> {
+    schedule: Option<Schedule<'a, D>>,
+    state: Gathered<D>,
+}
+
+impl<'a, const D: usize> Measures<'a, D> {
+    fn create<C: Communicator + 'static>(
+        case: &'a Case,
+        case_dir: &Path,
+        opts: &RunOptions,
+        d: &mut Distributed<D, C>,
+    ) -> Result<Self, CaseError> {
+        let loads = d.solver().model().body_loads().map(|l| vec![BodyLoad::default(); l.len()]);
+        let mut state = Gathered {
+            particles: ParticleSet::new(),
+            time: d.solver().time(),
+            steps: 0,
+            last_dt: 0.0,
+            loads,
+            exchanged: Exchange::default(),
+            refined: Ledger::default(),
+        };
+        let all = d.gather()?;
+        let schedule = match all {
+            Some(p) => {
+                state.particles = p;
+                let list = observers::<D>(case, case_dir, opts, &state, Start::Fresh, ObserverSet::Measures)?;
+                let mut schedule = Schedule::new(list);
+                schedule.start(&state)?;
+                Some(schedule)
+            }
+            None => None,
+        };
+        Ok(Self { schedule, state })
+    }
+
+    /// After every step, on every rank: the sums, a gather when an observer is due, and on
+    /// rank 0 the observers.
+    fn after_step<C: Communicator + 'static>(&mut self, d: &mut Distributed<D, C>) -> Result<(), CaseError> {
+        let s = d.solver();
+        let due = self.schedule.as_ref().is_some_and(|sc| sc.any_due(s.time()));
+        let books = s.exchanged();
+        let mut x = vec![
+            if due { 1.0 } else { 0.0 },
+            books.created as Real - d.created_elsewhere() as Real,
+            books.removed as Real,
+            books.mass_in,
+            books.mass_out,
+        ];
+        for l in s.model().body_loads().unwrap_or(&[]) {
+            x.extend(l.force.iter().chain(l.pressure.iter()).chain(l.viscous.iter()));
+            x.extend(l.moment);
+        }
+        let (time, steps, last_dt) = (s.time(), s.steps(), s.last_dt());
+        let sums = d.sum(&x);
+        if sums[0] > 0.0 {
+            if let Some(p) = d.gather()? {
+                self.state.particles = p;
+            }
+        }
+        let st = &mut self.state;
+        (st.time, st.steps, st.last_dt) = (time, steps, last_dt);
+        st.exchanged = Exchange {
+            created: sums[1] as u64,
+            removed: sums[2] as u64,
+            mass_in: sums[3],
+            mass_out: sums[4],
+        };
+        if let Some(loads) = &mut st.loads {
+            for (l, w) in loads.iter_mut().zip(sums[5..].chunks_exact(load_words(D))) {
+                l.force = sph_core::Vector::<D>::from_column_slice(&w[..D]);
+                l.pressure = sph_core::Vector::<D>::from_column_slice(&w[D..2 * D]);
+                l.viscous = sph_core::Vector::<D>::from_column_slice(&w[2 * D..3 * D]);
+                l.moment.copy_from_slice(&w[3 * D..]);
+            }
+        }
+        match &mut self.schedule {
+            Some(sc) => sc.after_step(&self.state),
+            None => Ok(()),
+        }
+    }
+
+    /// The last observations and the observers' closing work (every rank calls it).
+    fn finish<C: Communicator + 'static>(
+        self,
+        d: &mut Distributed<D, C>,
+        ending: Ending,
+    ) -> Result<Findings, CaseError> {
+        let mut state = self.state;
+        if let Some(p) = d.gather()? {
+            state.particles = p;
+        }
+        match self.schedule {
+            Some(sc) => sc.finish(&state, ending),
+            None => Ok(Findings::default()),
+        }
+    }
+}
+
+/// Runs a case on the rank `comm` is, to the end time (or `opts.max_steps`); `case_dir`
+/// resolves relative paths in the case.
 pub fn run<const D: usize, C: Communicator + 'static>(
     case: &Case,
+    case_dir: &Path,
     opts: &RunOptions,
     comm: C,
 ) -> Result<DistributedReport, CaseError> {
@@ -120,8 +277,11 @@ pub fn run<const D: usize, C: Communicator + 'static>(
         let case_path = dir.join("case.ron");
         std::fs::write(&case_path, case.to_ron()?).map_err(|e| CaseError::output(&case_path, e))?;
     }
+    // Every rank waits until rank 0 has made the folders.
+    d.sum(&[0.0]);
     let mut books = Books::create(opts, rank)?;
     books.write(&mut d, case, opts)?;
+    let mut measures = Measures::create(case, case_dir, opts, &mut d)?;
     let end_time = opts.end_time.unwrap_or(case.end_time);
     let start = Instant::now();
     let result = loop {
@@ -133,10 +293,13 @@ pub fn run<const D: usize, C: Communicator + 'static>(
             break Err(e);
         }
         books.write(&mut d, case, opts)?;
+        measures.after_step(&mut d)?;
     };
     let wall_seconds = start.elapsed().as_secs_f64();
     // The last state, stable or not, stays on disk.
     books.snapshot(&mut d, opts)?;
+    let ending = if result.is_ok() { Ending::Finished } else { Ending::Unstable };
+    let findings = measures.finish(&mut d, ending)?;
     result?;
     let c = d.counts();
     let sums = d.sum(&[c.owned as Real, c.halo as Real]);
@@ -148,6 +311,7 @@ pub fn run<const D: usize, C: Communicator + 'static>(
         particles: sums[0] as usize,
         halo_fraction: sums[1] / sums[0].max(1.0),
         rebalances: d.rebalances(),
+        findings,
     })
 }
 

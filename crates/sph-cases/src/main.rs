@@ -440,19 +440,20 @@ fn run_mpi(
     use sph_parallel::Communicator;
     let rank = world.rank();
     let case = sph_cases::case::Case::from_file_with(path, sets).map_err(|e| e.to_string())?;
+    let case_dir = path.parent().unwrap_or(std::path::Path::new("."));
     let out_dir = args.out.unwrap_or_else(|| PathBuf::from("out").join(&case.name));
     let mut opts = RunOptions::new(&out_dir);
     (opts.max_steps, opts.end_time, opts.write_vtk) = (args.max_steps, args.end_time, args.write_vtk);
     if rank == 0 {
         eprintln!("case {} -> {} on {} ranks", path.display(), out_dir.display(), world.size());
-        eprintln!(
-            "not written across ranks yet: {}",
-            sph_cases::distributed::outputs_left_out(&case).join(", ")
-        );
+        let left_out = sph_cases::distributed::outputs_left_out(&case);
+        if !left_out.is_empty() {
+            eprintln!("not written across ranks yet: {}", left_out.join(", "));
+        }
     }
     let report = match case.dimension {
-        2 => sph_cases::distributed::run::<2, _>(&case, &opts, world),
-        _ => sph_cases::distributed::run::<3, _>(&case, &opts, world),
+        2 => sph_cases::distributed::run::<2, _>(&case, case_dir, &opts, world),
+        _ => sph_cases::distributed::run::<3, _>(&case, case_dir, &opts, world),
     }
     .map_err(|e| format!("rank {rank}: {e}"))?;
     if rank == 0 {
@@ -466,6 +467,7 @@ fn run_mpi(
             100.0 * report.halo_fraction,
             report.rebalances
         );
+        print_findings(&report.findings);
     }
     Ok(())
 }
@@ -486,6 +488,16 @@ fn print_report(r: &sph_cases::run::RunReport) {
         r.info.fluid, r.info.boundary, r.info.wall_layers, r.info.h, r.info.c0, r.info.nu_equivalent
     );
     say!("steps: {}, simulated {:.4} s in {:.2} s wall-clock", r.steps, r.time, r.wall_seconds);
+    print_findings(&sph_cases::run::Findings {
+        front: r.front.clone(),
+        hydrostatic: r.hydrostatic.clone(),
+        waves: r.waves.clone(),
+    });
+    say!("throughput: {:.3e} particle-steps/s", r.throughput);
+}
+
+/// The validation measures of a run (a line each).
+fn print_findings(r: &sph_cases::run::Findings) {
     if let Some(f) = &r.front {
         say!(
             "front vs Martin & Moyce: mean relative error {:.2}% (max {:.2}%, {} points); \
@@ -525,7 +537,6 @@ fn print_report(r: &sph_cases::run::RunReport) {
         );
         say!("{}", current_line(w));
     }
-    say!("throughput: {:.3e} particle-steps/s", r.throughput);
 }
 
 fn main() -> ExitCode {

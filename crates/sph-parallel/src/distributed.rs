@@ -6,7 +6,7 @@
 use crate::comm::Communicator;
 use crate::slabs::Slabs;
 use crate::ParallelError;
-use sph_core::{FieldHandle, ParticleKind, ParticleSet, Real, Vector, HALO_FIELD};
+use sph_core::{FieldHandle, ParticleKind, ParticleSet, Real, State, Vector, HALO_FIELD};
 use sph_solver::{Solver, TimeStepReduction};
 use std::sync::{Arc, Mutex};
 
@@ -76,26 +76,15 @@ pub struct Distributed<const D: usize, C: Communicator> {
     ids: Vec<u64>,
     generation: u64,
     settlements: u64,
+    created_elsewhere: u64,
 }
 
 impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
     /// Divides a solver that every rank built from the same case: the cuts balance the whole
     /// set's fluid, and each rank keeps the particles of its slab.
     pub fn new(comm: C, mut solver: Solver<D>, options: Decomposition) -> Result<Self, ParallelError> {
+        check_options(&options)?;
         let (rank, size) = (comm.rank(), comm.size());
-        let halo_width = options.halo_width;
-        if !(halo_width.is_finite() && halo_width > 0.0) {
-            return Err(ParallelError::config("halo_width", halo_width, "a finite length > 0"));
-        }
-        if !(options.wall_weight.is_finite() && options.wall_weight >= 0.0) {
-            return Err(ParallelError::config("wall_weight", options.wall_weight, "a finite weight >= 0"));
-        }
-        if !(options.skin.is_finite() && options.skin >= 0.0) {
-            return Err(ParallelError::config("skin", options.skin, "a finite length >= 0"));
-        }
-        if options.rebalance_above.is_nan() || options.rebalance_above < 1.0 {
-            return Err(ParallelError::config("rebalance_above", options.rebalance_above, "a ratio >= 1"));
-        }
         let p = solver.particles_mut();
         let halo = p.add_scalar_field(HALO_FIELD)?;
         let axis = match options.axis {
@@ -114,9 +103,114 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         let slabs = local_cuts(p, axis, size, options.wall_weight)?;
         let elsewhere: Vec<bool> = p.positions().iter().map(|x| slabs.owner(x[axis]) != rank).collect();
         p.remove_where(|i| elsewhere[i]);
+        let mut d = Self::assemble(comm, solver, slabs, halo, options);
+        d.refresh_halo();
+        Ok(d)
+    }
+
+    /// A rank of a run from its checkpoint ([`Distributed::save_state`]): `solver` built from
+    /// the same case, with the same options, on as many ranks as wrote it. The rank continues
+    /// with the particles, halo, cuts and books it saved, so the run takes the steps it would
+    /// have taken.
+    pub fn resume(
+        comm: C,
+        mut solver: Solver<D>,
+        options: Decomposition,
+        s: &State,
+    ) -> Result<Self, ParallelError> {
+        check_options(&options)?;
+        let (rank, size) = (comm.rank(), comm.size());
+        let saved = s.counts_n("parallel.rank", 3)?;
+        if saved[1] != size as u64 || saved[0] != rank as u64 {
+            return Err(state_problem(
+                "parallel.rank",
+                format!(
+                    "holds rank {} of {} ranks; this is rank {rank} of {size} (a distributed run resumes on \
+                     the number of ranks that wrote its checkpoints, each from its own file)",
+                    saved[0], saved[1]
+                ),
+            ));
+        }
+        let halo = solver.particles_mut().add_scalar_field(HALO_FIELD)?;
+        solver.restore_state(s)?;
+        let slabs = Slabs::new(saved[2] as usize, s.reals("parallel.cuts")?.to_vec())?;
+        if slabs.len() != size {
+            return Err(state_problem(
+                "parallel.cuts",
+                format!("cuts {} slabs for {size} ranks", slabs.len()),
+            ));
+        }
+        let mut d = Self::assemble(comm, solver, slabs, halo, options);
+        let rows = |key: String| -> Result<Vec<Vec<usize>>, ParallelError> {
+            let flat = s.counts(&key)?;
+            let lens = s.counts_n(&format!("{key}_lengths"), size)?;
+            let mut out = Vec::with_capacity(size);
+            let mut at = 0usize;
+            for &n in lens {
+                let end = at.checked_add(n as usize).filter(|&e| e <= flat.len()).ok_or_else(|| {
+                    state_problem(&key, format!("holds {} rows, fewer than its lengths name", flat.len()))
+                })?;
+                out.push(flat[at..end].iter().map(|&i| i as usize).collect());
+                at = end;
+            }
+            Ok(out)
+        };
+        d.sent = rows("parallel.sent".into())?;
+        d.received = rows("parallel.received".into())?;
+        let n = d.solver.particles().len();
+        if d.sent.iter().chain(&d.received).flatten().any(|&i| i >= n) {
+            return Err(state_problem("parallel.sent", format!("names a row past the {n} particles")));
+        }
+        d.reference = s.vectors::<D>("parallel.reference", Some(n))?;
+        d.ids = s.counts_n("parallel.ids", n)?.to_vec();
+        let books = s.counts_n("parallel.books", 7)?;
+        (d.rebalances, d.settlements, d.created_elsewhere) = (books[0], books[1], books[2]);
+        let c = |k: usize| books[k] as usize;
+        d.counts = RankCounts { owned: c(3), halo: c(4), max_owned: c(5), total: c(6) };
+        d.generation = d.solver.particles().generation();
+        Ok(d)
+    }
+
+    /// Writes this rank's part of a checkpoint: its solver ([`Solver::save_state`]: its own
+    /// particles and halo copies), the cuts, the rows of the last settlement and the books.
+    pub fn save_state(&self, s: &mut State) {
+        self.solver.save_state(s);
+        s.put_counts("parallel.rank", &[self.rank as u64, self.size as u64, self.slabs.axis() as u64]);
+        s.put_reals("parallel.cuts", self.slabs.cuts());
+        for (key, rows) in [("parallel.sent", &self.sent), ("parallel.received", &self.received)] {
+            let flat: Vec<u64> = rows.iter().flatten().map(|&i| i as u64).collect();
+            s.put_counts(key, &flat);
+            s.put_counts(format!("{key}_lengths"), &rows.iter().map(|r| r.len() as u64).collect::<Vec<_>>());
+        }
+        s.put_vectors("parallel.reference", &self.reference);
+        s.put_counts("parallel.ids", &self.ids);
+        let c = self.counts;
+        s.put_counts(
+            "parallel.books",
+            &[
+                self.rebalances,
+                self.settlements,
+                self.created_elsewhere,
+                c.owned as u64,
+                c.halo as u64,
+                c.max_owned as u64,
+                c.total as u64,
+            ],
+        );
+    }
+
+    /// The rank around `solver` (its particles already this rank's), before any halo.
+    fn assemble(
+        comm: C,
+        mut solver: Solver<D>,
+        slabs: Slabs,
+        halo: FieldHandle,
+        options: Decomposition,
+    ) -> Self {
+        let (rank, size) = (comm.rank(), comm.size());
         let comm = Arc::new(Mutex::new(comm));
         solver.set_time_step_reduction(Box::new(GlobalMin(comm.clone())));
-        let mut d = Self {
+        Self {
             comm,
             rank,
             size,
@@ -126,20 +220,23 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
             options,
             counts: RankCounts::default(),
             rebalances: 0,
-            sent: Vec::new(),
-            received: Vec::new(),
+            sent: vec![Vec::new(); size],
+            received: vec![Vec::new(); size],
             reference: Vec::new(),
             ids: Vec::new(),
             generation: 0,
             settlements: 0,
-        };
-        d.refresh_halo();
-        Ok(d)
+            created_elsewhere: 0,
+        }
     }
 
     /// Advances one step on every rank; returns the step size, s (the same on every rank).
     pub fn step(&mut self) -> Result<Real, ParallelError> {
+        let first_new = self.solver.particles().next_id();
         let dt = self.solver.step();
+        if dt.is_ok() {
+            self.keep_own_new(first_new);
+        }
         let moved = if dt.is_ok() { self.moved() } else { 0.0 };
         // One collective tells every rank whether any failed (so none waits on a collective
         // forever) and how far a particle anywhere has moved since the last settlement.
@@ -167,6 +264,33 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         }
         self.refresh_halo();
         Ok(dt)
+    }
+
+    /// Removes the particles created in the last step (ids from `first_new` on) that lie in
+    /// another rank's slab. An inlet creates its particles on every rank, the same ones with
+    /// the same ids (its books are the same on every rank), and each rank keeps its own: one
+    /// copy of each, with the id one process gives it.
+    fn keep_own_new(&mut self, first_new: sph_core::ParticleId) {
+        let (axis, rank) = (self.slabs.axis(), self.rank);
+        let p = self.solver.particles();
+        if p.next_id() == first_new {
+            return;
+        }
+        let elsewhere: Vec<bool> = p
+            .ids()
+            .iter()
+            .zip(p.positions())
+            .map(|(id, x)| id.0 >= first_new.0 && self.slabs.owner(x[axis]) != rank)
+            .collect();
+        if elsewhere.iter().any(|&e| e) {
+            self.created_elsewhere += self.solver.particles_mut().remove_where(|i| elsewhere[i]) as u64;
+        }
+    }
+
+    /// The particles this rank created and left to the rank whose slab they lie in (so the
+    /// sum over the ranks of the solvers' created counts, less the sum of this, is the run's).
+    pub fn created_elsewhere(&self) -> u64 {
+        self.created_elsewhere
     }
 
     /// Sends the rows of the last settlement again and writes what arrives over the halo rows
@@ -412,6 +536,29 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         self.rebalances += 1;
         Ok(true)
     }
+}
+
+/// A checkpoint record that does not fit this rank.
+fn state_problem(key: &str, problem: String) -> ParallelError {
+    ParallelError::Core(sph_core::CoreError::State { key: key.to_string(), problem })
+}
+
+/// Refuses options that would divide nothing or never settle, naming the field.
+fn check_options(options: &Decomposition) -> Result<(), ParallelError> {
+    let halo_width = options.halo_width;
+    if !(halo_width.is_finite() && halo_width > 0.0) {
+        return Err(ParallelError::config("halo_width", halo_width, "a finite length > 0"));
+    }
+    if !(options.wall_weight.is_finite() && options.wall_weight >= 0.0) {
+        return Err(ParallelError::config("wall_weight", options.wall_weight, "a finite weight >= 0"));
+    }
+    if !(options.skin.is_finite() && options.skin >= 0.0) {
+        return Err(ParallelError::config("skin", options.skin, "a finite length >= 0"));
+    }
+    if options.rebalance_above.is_nan() || options.rebalance_above < 1.0 {
+        return Err(ParallelError::config("rebalance_above", options.rebalance_above, "a ratio >= 1"));
+    }
+    Ok(())
 }
 
 /// The axis of the largest extent of the positions.

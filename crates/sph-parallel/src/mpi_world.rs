@@ -68,12 +68,18 @@ impl Communicator for MpiWorld {
                 .collect()
         };
         let (send_displs, recv_displs) = (displs(&send_counts), displs(&recv_counts));
-        let flat: Vec<u8> = send.concat();
+        // Neither buffer may be empty: an empty Vec<u8> points at address 1, which is Open
+        // MPI's MPI_IN_PLACE, and an all-to-all refuses that as its receive buffer (a rank
+        // that receives nothing: the gather to rank 0). One spare byte keeps a real address.
+        let sent: usize = send.iter().map(Vec::len).sum();
+        let mut flat: Vec<u8> = Vec::with_capacity(sent + 1);
+        send.iter().for_each(|b| flat.extend_from_slice(b));
+        flat.push(0);
         let total: usize = recv_counts.iter().map(|&c| c as usize).sum();
-        let mut recv = vec![0u8; total];
+        let mut recv = vec![0u8; total + 1];
         {
-            let sp = Partition::new(&flat[..], &send_counts[..], &send_displs[..]);
-            let mut rp = PartitionMut::new(&mut recv[..], &recv_counts[..], &recv_displs[..]);
+            let sp = Partition::new(&flat[..sent], &send_counts[..], &send_displs[..]);
+            let mut rp = PartitionMut::new(&mut recv[..total], &recv_counts[..], &recv_displs[..]);
             self.world.all_to_all_varcount_into(&sp, &mut rp);
         }
         (0..n)

@@ -230,8 +230,10 @@ impl<const D: usize> Solver<D> {
         let (pos, vel, rho, kind) = (p.positions(), p.velocities(), p.densities(), p.kinds());
         let l = &self.limits;
         let periodicity = self.model.periodicity();
+        // A halo copy (a distributed run) is checked by its owner, where its state is whole.
+        let own = p.owns();
         let fault = (0..p.len()).into_par_iter().with_min_len(4096).find_map_first(|i| {
-            if kind[i] != ParticleKind::Fluid {
+            if kind[i] != ParticleKind::Fluid || !own(i) {
                 return None;
             }
             let (x, v, r) = (pos[i], vel[i], rho[i]);

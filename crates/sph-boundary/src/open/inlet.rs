@@ -144,10 +144,13 @@ impl<const D: usize, K: Kernel<D>> OpenBoundary<D, K> for BufferInlet<D> {
     ) -> Exchange {
         let mut out = Exchange::default();
         let slab = &self.slab;
+        // Halo copies (a distributed run) are their owner's to move, turn and remove.
+        let halo = particles.halo_rows();
+        let own = |i: usize| halo.as_ref().is_none_or(|h| !h[i]);
         {
             let f = particles.fields_mut();
             for i in 0..f.kind.len() {
-                let behind = slab.depth(&f.position[i]) < 0.0;
+                let behind = own(i) && slab.depth(&f.position[i]) < 0.0;
                 if f.kind[i] == ParticleKind::Buffer && behind {
                     f.position[i] += f.velocity[i] * dt;
                     if slab.depth(&f.position[i]) >= 0.0 {
@@ -165,6 +168,10 @@ impl<const D: usize, K: Kernel<D>> OpenBoundary<D, K> for BufferInlet<D> {
         let (pos, kind, mass) = (particles.positions(), particles.kinds(), particles.masses());
         self.flags.clear();
         for i in 0..pos.len() {
+            if !own(i) {
+                self.flags.push(false);
+                continue;
+            }
             let d = slab.depth(&pos[i]);
             let back_flow = kind[i] == ParticleKind::Fluid && d < 0.0;
             if back_flow {
@@ -176,7 +183,9 @@ impl<const D: usize, K: Kernel<D>> OpenBoundary<D, K> for BufferInlet<D> {
             let flags = &self.flags;
             out.removed += particles.remove_where(|i| flags[i]) as u64;
         }
-        // Each column of the opening gets a new particle one spacing behind its last one.
+        // Each column of the opening gets a new particle one spacing behind its last one. (In
+        // a distributed run every rank keeps these books and creates the same particles with
+        // the same ids; each keeps those in its own slab.)
         let t_mid = time - 0.5 * dt;
         self.spawn.clear();
         let back = thickness - 0.5 * slab.dp;

@@ -122,10 +122,13 @@ impl<const D: usize, K: Kernel<D>> OpenBoundary<D, K> for BufferOutlet<D> {
         let slab = &self.slab;
         let thickness = slab.thickness();
         self.flags.clear();
+        // Halo copies (a distributed run) are their owner's to move, turn and remove.
+        let halo = particles.halo_rows();
+        let own = |i: usize| halo.as_ref().is_none_or(|h| !h[i]);
         let f = particles.fields_mut();
         for i in 0..f.kind.len() {
             let mut remove = false;
-            if slab.depth(&f.position[i]) < 0.0 {
+            if own(i) && slab.depth(&f.position[i]) < 0.0 {
                 match f.kind[i] {
                     ParticleKind::Fluid => {
                         f.kind[i] = ParticleKind::Buffer;

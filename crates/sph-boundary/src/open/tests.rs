@@ -162,6 +162,25 @@ fn outlet_takes_fluid_in_and_removes_it_at_the_far_face() {
             p.positions_mut()[i] += v * dt;
         }
     }
+    // The same with the lower half of the rows halo copies (a distributed run): those are
+    // left as they are, for their owner to move, turn and remove.
+    let mut q = p.clone();
+    let halo = q.add_scalar_field(sph_core::HALO_FIELD).unwrap();
+    let lower: Vec<bool> = q.positions().iter().map(|x| x.y < 0.05).collect();
+    for (f, &l) in q.scalar_mut(halo).iter_mut().zip(&lower) {
+        *f = if l { 1.0 } else { 0.0 };
+    }
+    let before = q.clone();
+    let mut twin = outlet.clone();
+    let e = OpenBoundary::<2, WendlandC2>::exchange(&mut twin, &mut q, &eos, dt, dt);
+    assert_eq!(e.removed, 5 * 2, "only the upper rows' outer layers go");
+    assert!((e.mass_out - 0.1 * 10.0).abs() < 1e-12, "{}", e.mass_out);
+    let kept: Vec<usize> = (0..before.len()).filter(|&i| lower[i]).collect();
+    for &i in &kept {
+        let k = q.ids().iter().position(|id| *id == before.ids()[i]).expect("a halo row stays");
+        assert_eq!(q.positions()[k], before.positions()[i]);
+        assert_eq!(q.kinds()[k], before.kinds()[i]);
+    }
     let e = OpenBoundary::<2, WendlandC2>::exchange(&mut outlet, &mut p, &eos, dt, dt);
     assert_eq!(e.removed, 10 * 2, "the two outer layers moved past the far face");
     assert!((e.mass_out - 0.1 * 20.0).abs() < 1e-12, "two fluid columns crossed: {}", e.mass_out);

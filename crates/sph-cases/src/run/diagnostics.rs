@@ -1,7 +1,7 @@
 //! `diagnostics.csv`: the state of the whole run every diagnostics interval, with the books of
 //! the open boundaries and, for a dam break, the front.
 
-use super::observer::{state_error, state_key, Ending, Findings, Observer, Start};
+use super::observer::{state_error, state_key, Ending, Findings, Observer, RunState, Start};
 use crate::case::Case;
 use crate::CaseError;
 use sph_analysis::front::front_position;
@@ -9,7 +9,6 @@ use sph_analysis::summary::summary;
 use sph_boundary::open::Exchange;
 use sph_core::{Real, State};
 use sph_io::CsvWriter;
-use sph_solver::Solver;
 use std::path::Path;
 
 /// The columns of every run.
@@ -94,7 +93,7 @@ impl<const D: usize> Observer<D> for Diagnostics<'_> {
         self.case.diagnostics_interval
     }
 
-    fn observe(&mut self, s: &Solver<D>) -> Result<(), CaseError> {
+    fn observe(&mut self, s: &dyn RunState<D>) -> Result<(), CaseError> {
         let sm = summary(s.particles());
         let books = s.exchanged();
         let (then, before) = self.last_books;
@@ -140,7 +139,12 @@ impl<const D: usize> Observer<D> for Diagnostics<'_> {
         Ok(self.csv.row(&self.row)?)
     }
 
-    fn finish(&mut self, _s: &Solver<D>, _ending: Ending, _findings: &mut Findings) -> Result<(), CaseError> {
+    fn finish(
+        &mut self,
+        _s: &dyn RunState<D>,
+        _ending: Ending,
+        _findings: &mut Findings,
+    ) -> Result<(), CaseError> {
         Ok(self.csv.flush()?)
     }
 }

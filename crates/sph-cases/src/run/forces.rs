@@ -5,13 +5,13 @@
 //! fz_pressure], fx_viscous, fy_viscous[, fz_viscous][, cd, cl]`; drag is along x, lift along
 //! the vertical axis.
 
-use super::observer::{state_error, state_key, Ending, Findings, Observer, Start};
+use super::observer::{state_error, state_key, Ending, Findings, Observer, RunState, Start};
 use crate::case::Case;
 use crate::CaseError;
 use sph_analysis::loads::coefficient_scale;
 use sph_core::{Real, State, Vector};
 use sph_io::CsvWriter;
-use sph_solver::{BodyLoad, Solver};
+use sph_solver::BodyLoad;
 use std::path::Path;
 
 /// The load log of a case with bodies.
@@ -108,8 +108,8 @@ impl<const D: usize> Observer<D> for ForceLog<D> {
         false
     }
 
-    fn after_step(&mut self, s: &Solver<D>) -> Result<(), CaseError> {
-        let Some(loads) = s.model().body_loads() else { return Ok(()) };
+    fn after_step(&mut self, s: &dyn RunState<D>) -> Result<(), CaseError> {
+        let Some(loads) = s.body_loads() else { return Ok(()) };
         let dt = s.last_dt();
         for (sum, load) in self.sums.iter_mut().zip(loads) {
             sum.force += load.force * dt;
@@ -124,7 +124,7 @@ impl<const D: usize> Observer<D> for ForceLog<D> {
     }
 
     /// One row per body: the mean load since the last row (none if no time has passed).
-    fn observe(&mut self, s: &Solver<D>) -> Result<(), CaseError> {
+    fn observe(&mut self, s: &dyn RunState<D>) -> Result<(), CaseError> {
         if self.span <= 0.0 {
             return Ok(());
         }
@@ -152,7 +152,12 @@ impl<const D: usize> Observer<D> for ForceLog<D> {
         Ok(())
     }
 
-    fn finish(&mut self, _s: &Solver<D>, _ending: Ending, _findings: &mut Findings) -> Result<(), CaseError> {
+    fn finish(
+        &mut self,
+        _s: &dyn RunState<D>,
+        _ending: Ending,
+        _findings: &mut Findings,
+    ) -> Result<(), CaseError> {
         Ok(self.csv.flush()?)
     }
 }

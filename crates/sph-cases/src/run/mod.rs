@@ -15,7 +15,7 @@ mod validation;
 mod wave_train;
 
 pub use checkpoint::{checkpoint_dir, checkpoints, CheckpointEvery, DEFAULT_CHECKPOINT_WALL};
-pub use observer::{state_error, Ending, Findings, Observer, Start};
+pub use observer::{state_error, Ending, Findings, Observer, RunState, Start};
 pub use outputs::gauge_level;
 pub use wave_train::{wave_field, wave_report};
 
@@ -198,28 +198,41 @@ pub fn resume(run_dir: &Path, ropts: &ResumeOptions) -> Result<RunReport, CaseEr
     }
 }
 
-/// The observers of a case: every output and measure it asks for.
-fn observers<'a, const D: usize>(
+/// Which observers a run makes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum ObserverSet {
+    /// Every output and measure the case asks for (a run in one process).
+    All,
+    /// All but the snapshots and `diagnostics.csv`, which a distributed run writes itself
+    /// (a piece per rank, and sums with the ranks' counts): rank 0 of a distributed run.
+    Measures,
+}
+
+/// The observers of a case: every output and measure it asks for (or those of `set`).
+pub(crate) fn observers<'a, const D: usize>(
     case: &'a Case,
     case_dir: &Path,
     opts: &RunOptions,
-    solver: &Solver<D>,
+    state: &dyn RunState<D>,
     start: Start,
+    set: ObserverSet,
 ) -> Result<Vec<Box<dyn Observer<D> + 'a>>, CaseError> {
     let dir = &opts.out_dir;
     let mut list: Vec<Box<dyn Observer<D> + 'a>> = Vec::new();
-    if opts.write_vtk {
-        list.push(Box::new(outputs::Snapshots::create(case, dir, start)?));
+    if set == ObserverSet::All {
+        if opts.write_vtk {
+            list.push(Box::new(outputs::Snapshots::create(case, dir, start)?));
+        }
+        list.push(Box::new(diagnostics::Diagnostics::create(case, dir, start)?));
     }
-    list.push(Box::new(diagnostics::Diagnostics::create(case, dir, start)?));
     if let Some(g) = outputs::Gauges::create(case, dir, start)? {
         list.push(Box::new(g));
     }
-    let loads = solver.model().body_loads().is_some();
+    let loads = state.body_loads().is_some();
     if let Some(f) = forces::ForceLog::<D>::create(case, dir, loads, start)? {
         list.push(Box::new(f));
     }
-    if let Some(w) = wave_train::WaveTrainObserver::create(case, dir, solver, start)? {
+    if let Some(w) = wave_train::WaveTrainObserver::create(case, dir, state, start)? {
         list.push(Box::new(w));
     }
     list.extend(validation::observers::<D>(case, case_dir, dir, start)?);
@@ -249,7 +262,7 @@ fn run_dim<const D: usize>(
             Start::Resume(s)
         }
     };
-    let mut schedule = Schedule::new(observers::<D>(case, case_dir, opts, &solver, start)?);
+    let mut schedule = Schedule::new(observers::<D>(case, case_dir, opts, &solver, start, ObserverSet::All)?);
     let mut run = RunClock::default();
     match resume {
         None => schedule.start(&solver)?,
@@ -348,14 +361,14 @@ fn save_run(
 }
 
 /// The observers and when each is due next.
-struct Schedule<'a, const D: usize> {
+pub(crate) struct Schedule<'a, const D: usize> {
     observers: Vec<Box<dyn Observer<D> + 'a>>,
     /// Per observer: the next time it is due, and the time it last observed, s.
     due: Vec<(Real, Real)>,
 }
 
 impl<'a, const D: usize> Schedule<'a, D> {
-    fn new(observers: Vec<Box<dyn Observer<D> + 'a>>) -> Self {
+    pub(crate) fn new(observers: Vec<Box<dyn Observer<D> + 'a>>) -> Self {
         let due = observers.iter().map(|o| (o.interval(), Real::NEG_INFINITY)).collect();
         Self { observers, due }
     }
@@ -400,8 +413,14 @@ impl<'a, const D: usize> Schedule<'a, D> {
         Ok(())
     }
 
+    /// Whether an observer takes an observation after a step that ends at `time` (a
+    /// distributed run gathers the particles for it).
+    pub(crate) fn any_due(&self, time: Real) -> bool {
+        self.due.iter().any(|&(next, _)| time >= next)
+    }
+
     /// The first observation, of the initial state.
-    fn start(&mut self, s: &Solver<D>) -> Result<(), CaseError> {
+    pub(crate) fn start(&mut self, s: &dyn RunState<D>) -> Result<(), CaseError> {
         for (o, due) in self.observers.iter_mut().zip(&mut self.due) {
             if o.observes_start() {
                 o.observe(s)?;
@@ -412,7 +431,7 @@ impl<'a, const D: usize> Schedule<'a, D> {
     }
 
     /// After each step: every observer's per-step hook, then those that are due.
-    fn after_step(&mut self, s: &Solver<D>) -> Result<(), CaseError> {
+    pub(crate) fn after_step(&mut self, s: &dyn RunState<D>) -> Result<(), CaseError> {
         for (o, (next, last)) in self.observers.iter_mut().zip(&mut self.due) {
             o.after_step(s)?;
             if s.time() >= *next {
@@ -427,7 +446,7 @@ impl<'a, const D: usize> Schedule<'a, D> {
 
     /// The last observation of those that take one at the end (unless they just did), then
     /// every observer's closing work; returns what they found.
-    fn finish(mut self, s: &Solver<D>, ending: Ending) -> Result<Findings, CaseError> {
+    pub(crate) fn finish(mut self, s: &dyn RunState<D>, ending: Ending) -> Result<Findings, CaseError> {
         let mut findings = Findings::default();
         for (o, (_, last)) in self.observers.iter_mut().zip(&self.due) {
             if o.observes_end() && *last < s.time() {

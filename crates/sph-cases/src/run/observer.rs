@@ -10,9 +10,11 @@ use crate::CaseError;
 use sph_analysis::front::FrontError;
 use sph_analysis::hydrostatic::PressureBin;
 use sph_analysis::wave_train::WaveReport;
-use sph_core::{Real, State};
+use sph_boundary::open::Exchange;
+use sph_core::{ParticleSet, Real, State};
 use sph_io::CsvWriter;
-use sph_solver::Solver;
+use sph_refine::Ledger;
+use sph_solver::{BodyLoad, Solver};
 use std::path::Path;
 
 /// How a run ended.
@@ -63,6 +65,56 @@ pub fn state_error(e: sph_core::CoreError) -> CaseError {
     CaseError::Solver(e.into())
 }
 
+/// What an observer reads of a run: the solver's own state in a run in one process; on rank 0
+/// of a distributed run, every rank's owned particles gathered and the loads and books summed
+/// over the ranks (`crate::distributed`).
+pub trait RunState<const D: usize> {
+    /// The particles (all of them: no halo copies).
+    fn particles(&self) -> &ParticleSet<D>;
+    /// Simulated time, s.
+    fn time(&self) -> Real;
+    /// Steps taken.
+    fn steps(&self) -> u64;
+    /// The last step size, s.
+    fn last_dt(&self) -> Real;
+    /// The loads on the bodies in the last step, body by body (`None`: the case has none).
+    fn body_loads(&self) -> Option<&[BodyLoad<D>]>;
+    /// What crossed the open boundaries since the start.
+    fn exchanged(&self) -> Exchange;
+    /// What refinement split and merged since the start.
+    fn refined(&self) -> Ledger;
+}
+
+impl<const D: usize> RunState<D> for Solver<D> {
+    fn particles(&self) -> &ParticleSet<D> {
+        Solver::particles(self)
+    }
+
+    fn time(&self) -> Real {
+        Solver::time(self)
+    }
+
+    fn steps(&self) -> u64 {
+        Solver::steps(self)
+    }
+
+    fn last_dt(&self) -> Real {
+        Solver::last_dt(self)
+    }
+
+    fn body_loads(&self) -> Option<&[BodyLoad<D>]> {
+        self.model().body_loads()
+    }
+
+    fn exchanged(&self) -> Exchange {
+        Solver::exchanged(self)
+    }
+
+    fn refined(&self) -> Ledger {
+        Solver::refined(self)
+    }
+}
+
 /// One output or measure of a run.
 pub trait Observer<const D: usize> {
     /// A short name, unique among the observers of a run: the key of its saved state.
@@ -92,18 +144,23 @@ pub trait Observer<const D: usize> {
     }
 
     /// Called after every step (nothing by default).
-    fn after_step(&mut self, _s: &Solver<D>) -> Result<(), CaseError> {
+    fn after_step(&mut self, _s: &dyn RunState<D>) -> Result<(), CaseError> {
         Ok(())
     }
 
     /// Takes one observation of the state (nothing by default).
-    fn observe(&mut self, _s: &Solver<D>) -> Result<(), CaseError> {
+    fn observe(&mut self, _s: &dyn RunState<D>) -> Result<(), CaseError> {
         Ok(())
     }
 
     /// Called once at the end: flush, write what is measured over the whole run, and put
     /// it into `findings` (nothing by default).
-    fn finish(&mut self, _s: &Solver<D>, _ending: Ending, _findings: &mut Findings) -> Result<(), CaseError> {
+    fn finish(
+        &mut self,
+        _s: &dyn RunState<D>,
+        _ending: Ending,
+        _findings: &mut Findings,
+    ) -> Result<(), CaseError> {
         Ok(())
     }
 }

@@ -1,14 +1,13 @@
 //! Observers that write the state of a run: VTK snapshots, the gauges and the picture of the
 //! final state.
 
-use super::observer::{state_error, state_key, Ending, Findings, Observer, Start};
+use super::observer::{state_error, state_key, Ending, Findings, Observer, RunState, Start};
 use crate::case::{Case, Gauge, KernelName};
 use crate::CaseError;
 use sph_analysis::gauge::{self, water_level, water_level_beside_walls};
 use sph_core::{ParticleKind, ParticleSet, Real, State};
 use sph_io::{scatter_field_plot, write_vtu, CsvWriter, PvdSeries};
 use sph_kernels::{CubicSpline, Kernel, QuinticSpline, WendlandC2};
-use sph_solver::Solver;
 use std::path::{Path, PathBuf};
 
 /// `particles.pvd` and `vtk/particles_NNNNN.vtu`, every output interval.
@@ -62,7 +61,7 @@ impl<const D: usize> Observer<D> for Snapshots {
         self.interval
     }
 
-    fn observe(&mut self, s: &Solver<D>) -> Result<(), CaseError> {
+    fn observe(&mut self, s: &dyn RunState<D>) -> Result<(), CaseError> {
         let name = format!("vtk/particles_{:05}.vtu", self.written);
         write_vtu(&self.dir.join(&name), s.particles(), s.time())?;
         self.pvd.add(s.time(), &name)?;
@@ -138,7 +137,7 @@ impl<const D: usize> Observer<D> for Gauges<'_> {
         self.case.diagnostics_interval
     }
 
-    fn observe(&mut self, s: &Solver<D>) -> Result<(), CaseError> {
+    fn observe(&mut self, s: &dyn RunState<D>) -> Result<(), CaseError> {
         self.row.clear();
         self.row.push(s.time());
         for gauge in &self.case.gauges {
@@ -147,7 +146,12 @@ impl<const D: usize> Observer<D> for Gauges<'_> {
         Ok(self.csv.row(&self.row)?)
     }
 
-    fn finish(&mut self, _s: &Solver<D>, _ending: Ending, _findings: &mut Findings) -> Result<(), CaseError> {
+    fn finish(
+        &mut self,
+        _s: &dyn RunState<D>,
+        _ending: Ending,
+        _findings: &mut Findings,
+    ) -> Result<(), CaseError> {
         Ok(self.csv.flush()?)
     }
 }
@@ -168,7 +172,12 @@ impl<const D: usize> Observer<D> for FinalPicture {
         Ok(())
     }
 
-    fn finish(&mut self, s: &Solver<D>, ending: Ending, _findings: &mut Findings) -> Result<(), CaseError> {
+    fn finish(
+        &mut self,
+        s: &dyn RunState<D>,
+        ending: Ending,
+        _findings: &mut Findings,
+    ) -> Result<(), CaseError> {
         if ending == Ending::Unstable {
             return Ok(());
         }

@@ -2,14 +2,13 @@
 //! dam-break front against Martin & Moyce, and the hydrostatic profile of still water. The wave
 //! train has its own module ([`super::wave_train`]).
 
-use super::observer::{state_error, state_key, Ending, Findings, Observer, Start};
+use super::observer::{state_error, state_key, Ending, Findings, Observer, RunState, Start};
 use crate::case::{Case, Validation};
 use crate::CaseError;
 use sph_analysis::front::{dam_break_front_error, front_position};
 use sph_analysis::hydrostatic::hydrostatic_profile;
 use sph_core::{Real, State};
 use sph_io::{line_plot, CsvTable, Series};
-use sph_solver::Solver;
 use std::path::{Path, PathBuf};
 
 /// The validation observers of a case (none, or one).
@@ -88,12 +87,17 @@ impl<const D: usize> Observer<D> for FrontValidation {
         self.interval
     }
 
-    fn observe(&mut self, s: &Solver<D>) -> Result<(), CaseError> {
+    fn observe(&mut self, s: &dyn RunState<D>) -> Result<(), CaseError> {
         self.series.push((s.time(), front_position(s.particles(), self.wall_x, self.dp)));
         Ok(())
     }
 
-    fn finish(&mut self, _s: &Solver<D>, ending: Ending, findings: &mut Findings) -> Result<(), CaseError> {
+    fn finish(
+        &mut self,
+        _s: &dyn RunState<D>,
+        ending: Ending,
+        findings: &mut Findings,
+    ) -> Result<(), CaseError> {
         if ending == Ending::Unstable {
             return Ok(());
         }
@@ -139,7 +143,12 @@ impl<const D: usize> Observer<D> for HydrostaticValidation<'_> {
         Ok(())
     }
 
-    fn finish(&mut self, s: &Solver<D>, ending: Ending, findings: &mut Findings) -> Result<(), CaseError> {
+    fn finish(
+        &mut self,
+        s: &dyn RunState<D>,
+        ending: Ending,
+        findings: &mut Findings,
+    ) -> Result<(), CaseError> {
         if ending == Ending::Unstable {
             return Ok(());
         }

@@ -3,7 +3,7 @@
 //! the end the measure of `sph_analysis::wave_train` is written out as free_surface.csv and
 //! .png, waves.csv, current.csv and .png, paths.csv and .png and streamlines.png.
 
-use super::observer::{state_error, state_key, Ending, Findings, Observer, Start};
+use super::observer::{state_error, state_key, Ending, Findings, Observer, RunState, Start};
 use crate::case::{Case, PathRelease, Validation};
 use crate::CaseError;
 use sph_analysis::current::MeanField;
@@ -14,7 +14,6 @@ use sph_analysis::waves::{surface_elevation, ElevationMean};
 use sph_core::{Real, State};
 use sph_geometry::polygon_area;
 use sph_io::{line_plot, CsvWriter, Series};
-use sph_solver::Solver;
 use std::path::{Path, PathBuf};
 
 /// The time-averaged velocity field a WaveTrain case collects over its steady part: the
@@ -50,7 +49,7 @@ impl<'a> WaveTrainObserver<'a> {
     pub(super) fn create<const D: usize>(
         case: &'a Case,
         dir: &Path,
-        solver: &Solver<D>,
+        solver: &dyn RunState<D>,
         start: Start,
     ) -> Result<Option<Self>, CaseError> {
         let Some(Validation::WaveTrain { level, steady_from, x_range, paths, paths_release, .. }) =
@@ -132,16 +131,16 @@ impl<const D: usize> Observer<D> for WaveTrainObserver<'_> {
         false
     }
 
-    fn after_step(&mut self, s: &Solver<D>) -> Result<(), CaseError> {
+    fn after_step(&mut self, s: &dyn RunState<D>) -> Result<(), CaseError> {
         if s.time() >= self.steady_from {
-            if let Some(load) = s.model().body_loads().and_then(|l| l.first()) {
+            if let Some(load) = s.body_loads().and_then(|l| l.first()) {
                 self.load.add([load.force[0], load.force[D - 1]], s.last_dt());
             }
         }
         Ok(())
     }
 
-    fn observe(&mut self, s: &Solver<D>) -> Result<(), CaseError> {
+    fn observe(&mut self, s: &dyn RunState<D>) -> Result<(), CaseError> {
         if self.paths.is_none() && self.release == PathRelease::Steady && s.time() >= self.steady_from {
             self.paths = Some(Paths::choose(s.particles(), &self.starts));
         }
@@ -163,7 +162,12 @@ impl<const D: usize> Observer<D> for WaveTrainObserver<'_> {
         Ok(())
     }
 
-    fn finish(&mut self, _s: &Solver<D>, ending: Ending, findings: &mut Findings) -> Result<(), CaseError> {
+    fn finish(
+        &mut self,
+        _s: &dyn RunState<D>,
+        ending: Ending,
+        findings: &mut Findings,
+    ) -> Result<(), CaseError> {
         if ending == Ending::Unstable {
             return Ok(());
         }

@@ -16,6 +16,12 @@ impl<const D: usize> ParticleSet<D> {
         move |i| halo.is_none_or(|h| h[i] == 0.0)
     }
 
+    /// The rows that are halo copies, as flags (`None` for a set without halo, i.e. every
+    /// run in one process): for code that changes the columns while it skips the halo.
+    pub fn halo_rows(&self) -> Option<Vec<bool>> {
+        self.scalar_field(HALO_FIELD).map(|h| self.scalar(h).iter().map(|&f| f != 0.0).collect())
+    }
+
     /// The 64-bit words one encoded row takes: position, velocity, mass, density, pressure,
     /// smoothing length, kind, id, then each extra scalar and vector field.
     pub fn row_words(&self) -> usize {
