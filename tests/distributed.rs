@@ -231,11 +231,8 @@ fn a_distributed_run_measures_what_one_process_measures() {
     });
     let two = &reports[0];
     assert_eq!(two.steps, one.steps, "steps");
-    let read = |dir: &std::path::Path| -> Vec<Vec<Real>> {
-        let text = std::fs::read_to_string(dir.join("forces.csv")).unwrap();
-        text.lines().skip(1).map(|l| l.split(',').map(|v| v.trim().parse().unwrap()).collect()).collect()
-    };
-    let (a, b) = (read(&one_opts.out_dir), read(&opts.out_dir));
+    let (a, b) =
+        (common::csv(&one_opts.out_dir.join("forces.csv")), common::csv(&opts.out_dir.join("forces.csv")));
     assert!(a.len() > 5, "forces.csv has {} rows", a.len());
     assert_eq!(a.len(), b.len(), "forces.csv rows");
     let scale = a.iter().flatten().fold(0.0 as Real, |m, v| m.max(v.abs()));
@@ -251,5 +248,67 @@ fn a_distributed_run_measures_what_one_process_measures() {
     assert_eq!(w1.elevation.len(), w2.elevation.len(), "surface samples");
     for (p, q) in w1.elevation.iter().zip(&w2.elevation) {
         assert!(p.0 == q.0 && (p.1 - q.1).abs() <= 1e-9, "surface at x = {}: {} against {}", p.0, p.1, q.1);
+    }
+}
+
+/// Runs the distributed `run` on `ranks` thread ranks; every rank's result.
+fn threads<T: Send>(ranks: usize, run: impl Fn(ThreadRank) -> T + Sync) -> Vec<T> {
+    let run = &run;
+    std::thread::scope(|s| {
+        let handles: Vec<_> =
+            ThreadRank::group(ranks).into_iter().map(|comm| s.spawn(move || run(comm))).collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    })
+}
+
+/// A distributed run stopped at step 100 (a checkpoint per rank, as SIGTERM gives) and
+/// resumed on as many ranks takes the steps the run without the stop takes: the same last
+/// snapshot, bit for bit, and the same forces.csv and diagnostics.csv. The coarse hydrofoil:
+/// an inlet whose books (each column's travel) the checkpoint holds on every rank, a body
+/// whose loads are summed. Resumed on another number of ranks, it is refused.
+#[test]
+fn a_distributed_run_resumes_from_its_checkpoints_as_if_never_stopped() {
+    let case = common::case_with(
+        "duncan_hydrofoil_2d.ron",
+        &[("dp", "0.019818181818181818"), ("diagnostics_interval", "0.005")],
+    );
+    let cases = common::root().join("cases");
+    let run = |name: &str, stop: Option<u64>| {
+        let opts = sph_cases::run::RunOptions {
+            max_steps: Some(STEPS as u64),
+            interrupt_at_step: stop,
+            write_vtk: true,
+            ..common::options(name)
+        };
+        let results = threads(2, |comm| sph_cases::distributed::run::<2, _>(&case, &cases, &opts, comm));
+        (opts.out_dir, results)
+    };
+    let (whole, results) = run("resume-whole", None);
+    assert!(results.iter().all(|r| r.is_ok()), "the run without a stop");
+    let (cut, results) = run("resume-cut", Some(100));
+    for r in &results {
+        assert!(matches!(r, Err(sph_cases::CaseError::Interrupted { step: 100, .. })), "{r:?}");
+    }
+    let resume = |ranks: usize| {
+        let ropts = sph_cases::run::ResumeOptions::default();
+        threads(ranks, |comm| sph_cases::distributed::resume(&cut, &ropts, comm))
+    };
+    for r in resume(3) {
+        let e = r.expect_err("three ranks resume a run of two");
+        assert!(e.to_string().contains("checkpoint"), "{e}");
+    }
+    let resumed = resume(2);
+    for r in &resumed {
+        assert_eq!(r.as_ref().expect("the resumed run").steps, STEPS as u64);
+    }
+    let (a, b) = (common::last_snapshot(&whole, 2), common::last_snapshot(&cut, 2));
+    assert_eq!(a.len(), b.len(), "particles");
+    for (id, row) in &a {
+        let other = b.get(id).unwrap_or_else(|| panic!("id {id} in the resumed run"));
+        assert!(row == other, "id {id}: {row:?} against {other:?}");
+    }
+    for file in ["forces.csv", "diagnostics.csv"] {
+        let (x, y) = (std::fs::read_to_string(whole.join(file)), std::fs::read_to_string(cut.join(file)));
+        assert_eq!(x.unwrap(), y.unwrap(), "{file}");
     }
 }

@@ -14,15 +14,10 @@ mod common;
 
 use sph_cases::build;
 use sph_core::Real;
-use sph_io::VtuFile;
-use std::collections::HashMap;
 use std::path::Path;
 use std::process::Command;
 
 const STEPS: u64 = 200;
-
-/// One particle's position, velocity and density as a piece holds it.
-type Row = ([Real; 2], [Real; 2], Real);
 
 /// Runs `cases/{file}` with `sets` on two MPI processes into `out`.
 fn mpirun(file: &str, sets: &[(&str, &str)], out: &Path) {
@@ -40,39 +35,6 @@ fn mpirun(file: &str, sets: &[(&str, &str)], out: &Path) {
     assert!(status.success(), "mpirun -n 2 sph-cases run {file}: {status}");
 }
 
-/// The particles of the last snapshot's pieces, by id (each id in exactly one piece).
-fn last_snapshot(out: &Path) -> HashMap<u64, Row> {
-    let vtk = out.join("vtk");
-    let mut last: Vec<_> = std::fs::read_dir(&vtk)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().into_string().unwrap())
-        .filter(|n| n.ends_with(".pvtu"))
-        .collect();
-    last.sort();
-    let stem = last.last().expect("a .pvtu was written").trim_end_matches(".pvtu").to_string();
-    let mut state = HashMap::new();
-    for rank in 0..2 {
-        let piece = VtuFile::read(&vtk.join(format!("{stem}_{rank}.vtu"))).unwrap();
-        let (ids, x, v, rho) = (
-            piece.u64s("id").unwrap(),
-            piece.f64s("Points").unwrap(),
-            piece.f64s("velocity").unwrap(),
-            piece.f64s("density").unwrap(),
-        );
-        for (k, id) in ids.iter().enumerate() {
-            let row = ([x[3 * k], x[3 * k + 1]], [v[3 * k], v[3 * k + 1]], rho[k]);
-            assert!(state.insert(*id, row).is_none(), "id {id} twice");
-        }
-    }
-    state
-}
-
-/// The numbers of a CSV file after its header, row by row.
-fn csv(path: &Path) -> Vec<Vec<Real>> {
-    let text = std::fs::read_to_string(path).unwrap();
-    text.lines().skip(1).map(|l| l.split(',').map(|v| v.trim().parse().unwrap()).collect()).collect()
-}
-
 /// `mpirun -n 2` on `cases/{file}` with `sets` against the same case stepped in this
 /// process; `length` scales the position differences (the tank's length, m).
 fn check(file: &str, sets: &[(&str, &str)], length: Real) -> std::path::PathBuf {
@@ -84,7 +46,7 @@ fn check(file: &str, sets: &[(&str, &str)], length: Real) -> std::path::PathBuf 
     let whole = solver.particles();
     let out = common::out_dir(&format!("mpi_run-{}", case.name));
     mpirun(file, sets, &out);
-    let state = last_snapshot(&out);
+    let state = common::last_snapshot(&out, 2);
     assert_eq!(state.len(), whole.len(), "{file}: every particle is in exactly one piece");
     let v_max = whole.velocities().iter().map(|v| v.norm()).fold(0.0, Real::max);
     assert!(v_max > 0.1, "{file}: the flow is moving: {v_max} m/s");
@@ -122,11 +84,51 @@ fn the_coarse_hydrofoil_on_two_processes_steps_and_measures_as_one() {
     let case = common::case_with("duncan_hydrofoil_2d.ron", &sets);
     let opts = sph_cases::run::RunOptions { max_steps: Some(STEPS), ..common::options("mpi_run-foil-one") };
     sph_cases::run::run_case(&case, &common::root().join("cases"), &opts).unwrap();
-    let (a, b) = (csv(&opts.out_dir.join("forces.csv")), csv(&out.join("forces.csv")));
+    let (a, b) = (common::csv(&opts.out_dir.join("forces.csv")), common::csv(&out.join("forces.csv")));
     assert!(a.len() > 5, "forces.csv has {} rows", a.len());
     assert_eq!(a.len(), b.len(), "forces.csv rows");
     let scale = a.iter().flatten().fold(0.0 as Real, |m, v| m.max(v.abs()));
     let worst = a.iter().flatten().zip(b.iter().flatten()).map(|(x, y)| (x - y).abs()).fold(0.0, Real::max);
     println!("forces.csv: {} rows, largest value {scale:.4e}, largest difference {worst:.3e}", a.len());
     assert!(worst <= 1e-9 * scale, "forces.csv differs by {worst:e} (largest value {scale:e})");
+}
+
+/// `mpirun -n 2 sph-cases resume`: a run of 200 steps with a checkpoint every 0.02 s of
+/// simulated time, resumed from its newest checkpoints (one per rank) in the same folder,
+/// ends in the same last snapshot, bit for bit, and the same forces.csv.
+#[test]
+fn two_mpi_processes_resume_from_their_checkpoints() {
+    let sets = [("dp", "0.019818181818181818"), ("diagnostics_interval", "0.005")];
+    let out = common::out_dir("mpi_run-resume");
+    let mut cmd = Command::new("mpirun");
+    cmd.args(["--allow-run-as-root", "--oversubscribe", "-n", "2"])
+        .arg(env!("CARGO_BIN_EXE_sph-cases"))
+        .arg("run")
+        .arg(common::root().join("cases/duncan_hydrofoil_2d.ron"))
+        .args(["--quiet", "--threads", "1", "--max-steps", &STEPS.to_string(), "--checkpoint-every", "0.02"])
+        .arg("--out")
+        .arg(&out);
+    for (k, v) in sets {
+        cmd.args(["--set", &format!("{k}={v}")]);
+    }
+    assert!(cmd.status().expect("mpirun starts").success(), "the run");
+    let first = common::last_snapshot(&out, 2);
+    let forces = std::fs::read_to_string(out.join("forces.csv")).unwrap();
+    let newest = sph_cases::run::checkpoints_of(&out, &sph_cases::run::rank_suffix(1)).unwrap();
+    let (step, _) = newest.last().expect("rank 1 wrote checkpoints");
+    assert!(*step > 0 && *step < STEPS, "the newest checkpoint is inside the run: step {step}");
+    let status = Command::new("mpirun")
+        .args(["--allow-run-as-root", "--oversubscribe", "-n", "2"])
+        .arg(env!("CARGO_BIN_EXE_sph-cases"))
+        .args(["resume", "--quiet", "--threads", "1"])
+        .arg(&out)
+        .status()
+        .expect("mpirun starts");
+    assert!(status.success(), "mpirun -n 2 sph-cases resume: {status}");
+    let again = common::last_snapshot(&out, 2);
+    assert_eq!(first.len(), again.len(), "particles");
+    for (id, row) in &first {
+        assert!(again.get(id) == Some(row), "id {id}: {row:?} against {:?}", again.get(id));
+    }
+    assert_eq!(forces, std::fs::read_to_string(out.join("forces.csv")).unwrap(), "forces.csv");
 }

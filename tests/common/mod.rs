@@ -144,3 +144,40 @@ impl Rng {
         (self.next() >> 11) as f64 / (1u64 << 53) as f64
     }
 }
+
+/// One particle's position, velocity and density as a 2D snapshot piece holds it.
+pub type Row = ([f64; 2], [f64; 2], f64);
+
+/// The particles of the last snapshot of a distributed run in `out` (its `ranks` pieces), by
+/// id; each id in exactly one piece.
+pub fn last_snapshot(out: &Path, ranks: usize) -> std::collections::HashMap<u64, Row> {
+    let vtk = out.join("vtk");
+    let mut last: Vec<_> = std::fs::read_dir(&vtk)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.ends_with(".pvtu"))
+        .collect();
+    last.sort();
+    let stem = last.last().expect("a .pvtu was written").trim_end_matches(".pvtu").to_string();
+    let mut state = std::collections::HashMap::new();
+    for rank in 0..ranks {
+        let piece = sph_io::VtuFile::read(&vtk.join(format!("{stem}_{rank}.vtu"))).unwrap();
+        let (ids, x, v, rho) = (
+            piece.u64s("id").unwrap(),
+            piece.f64s("Points").unwrap(),
+            piece.f64s("velocity").unwrap(),
+            piece.f64s("density").unwrap(),
+        );
+        for (k, id) in ids.iter().enumerate() {
+            let row = ([x[3 * k], x[3 * k + 1]], [v[3 * k], v[3 * k + 1]], rho[k]);
+            assert!(state.insert(*id, row).is_none(), "id {id} twice");
+        }
+    }
+    state
+}
+
+/// The numbers of a CSV file after its header, row by row.
+pub fn csv(path: &Path) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines().skip(1).map(|l| l.split(',').map(|v| v.trim().parse().unwrap()).collect()).collect()
+}

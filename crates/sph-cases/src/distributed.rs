@@ -13,21 +13,31 @@
 //!   rank: right for the cases of this repository, not for a run of 1e8 particles, whose
 //!   measures would have to be summed over the ranks instead.)
 //!
+//! - Checkpoints are per rank (`checkpoints/checkpoint_<step>.rank<R>.ckpt`: the rank's
+//!   particles and halo, the cuts, the rows of the last settlement, and on rank 0 the
+//!   observers' states); [`resume`] continues on as many ranks as wrote them, and the run
+//!   takes the steps it would have taken.
+//!
 //! What a distributed run cannot do is refused with a message, never run silently wrong:
 //! refinement (it creates particles from any fluid particle, whose ids a rank cannot yet draw
-//! without clashing with another's) and checkpoints ([`outputs_left_out`]).
+//! without clashing with another's).
 
 use crate::build;
 use crate::case::{BoundaryName, Case};
-use crate::run::{observers, Ending, Findings, ObserverSet, RunOptions, RunState, Schedule, Start};
+use crate::run::{
+    checkpoint_dir, checkpoints_of, observers, rank_suffix, resumed_case, resumed_options, save_run,
+    state_error, Checkpointer, Ending, Findings, ObserverSet, ResumeOptions, RunClock, RunOptions, RunState,
+    Schedule, Start,
+};
 use crate::CaseError;
 use sph_boundary::open::Exchange;
-use sph_core::{ParticleKind, ParticleSet, Real};
+use sph_core::{ParticleKind, ParticleSet, Real, State};
 use sph_io::{write_pvtu, write_vtu, CsvWriter, PvdSeries};
 use sph_parallel::{Communicator, Decomposition, Distributed};
 use sph_refine::Ledger;
 use sph_solver::BodyLoad;
 use std::path::Path;
+use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 /// What a distributed run reports (the same on every rank, but for `findings`).
@@ -92,9 +102,10 @@ pub fn check_supported(case: &Case) -> Result<(), CaseError> {
     Ok(())
 }
 
-/// The outputs of the case that a distributed run does not write yet (said at the start).
+/// The outputs of the case that a distributed run does not write yet (said at the start):
+/// none now that checkpoints are written per rank.
 pub fn outputs_left_out(_case: &Case) -> Vec<&'static str> {
-    vec!["checkpoints"]
+    Vec::new()
 }
 
 /// What the observers on rank 0 read: every rank's particles as of the last gather, the
@@ -157,13 +168,14 @@ impl<'a, const D: usize> Measures<'a, D> {
         case_dir: &Path,
         opts: &RunOptions,
         d: &mut Distributed<D, C>,
+        start: Start,
     ) -> Result<Self, CaseError> {
         let loads = d.solver().model().body_loads().map(|l| vec![BodyLoad::default(); l.len()]);
         let mut state = Gathered {
             particles: ParticleSet::new(),
             time: d.solver().time(),
-            steps: 0,
-            last_dt: 0.0,
+            steps: d.solver().steps(),
+            last_dt: d.solver().last_dt(),
             loads,
             exchanged: Exchange::default(),
             refined: Ledger::default(),
@@ -172,9 +184,12 @@ impl<'a, const D: usize> Measures<'a, D> {
         let schedule = match all {
             Some(p) => {
                 state.particles = p;
-                let list = observers::<D>(case, case_dir, opts, &state, Start::Fresh, ObserverSet::Measures)?;
+                let list = observers::<D>(case, case_dir, opts, &state, start, ObserverSet::Measures)?;
                 let mut schedule = Schedule::new(list);
-                schedule.start(&state)?;
+                match start {
+                    Start::Fresh => schedule.start(&state)?,
+                    Start::Resume(s) => schedule.restore(s, state.time)?,
+                }
                 Some(schedule)
             }
             None => None,
@@ -184,12 +199,21 @@ impl<'a, const D: usize> Measures<'a, D> {
 
     /// After every step, on every rank: the sums, a gather when an observer is due, and on
     /// rank 0 the observers.
-    fn after_step<C: Communicator + 'static>(&mut self, d: &mut Distributed<D, C>) -> Result<(), CaseError> {
+    /// `flags` are this rank's (interrupted, checkpoint due), 0 or 1; returns whether any
+    /// rank's is set, in the same order.
+    fn after_step<C: Communicator + 'static>(
+        &mut self,
+        d: &mut Distributed<D, C>,
+        flags: [bool; 2],
+    ) -> Result<[bool; 2], CaseError> {
         let s = d.solver();
         let due = self.schedule.as_ref().is_some_and(|sc| sc.any_due(s.time()));
         let books = s.exchanged();
+        let flag = |b: bool| if b { 1.0 } else { 0.0 };
         let mut x = vec![
-            if due { 1.0 } else { 0.0 },
+            flag(flags[0]),
+            flag(flags[1]),
+            flag(due),
             books.created as Real - d.created_elsewhere() as Real,
             books.removed as Real,
             books.mass_in,
@@ -201,6 +225,8 @@ impl<'a, const D: usize> Measures<'a, D> {
         }
         let (time, steps, last_dt) = (s.time(), s.steps(), s.last_dt());
         let sums = d.sum(&x);
+        let any = [sums[0] > 0.0, sums[1] > 0.0];
+        let sums = &sums[2..];
         if sums[0] > 0.0 {
             if let Some(p) = d.gather()? {
                 self.state.particles = p;
@@ -222,8 +248,16 @@ impl<'a, const D: usize> Measures<'a, D> {
                 l.moment.copy_from_slice(&w[3 * D..]);
             }
         }
+        if let Some(sc) = &mut self.schedule {
+            sc.after_step(&self.state)?;
+        }
+        Ok(any)
+    }
+
+    /// The observers' schedule and states (rank 0; nothing on the others).
+    fn save_state(&mut self, s: &mut State) -> Result<(), CaseError> {
         match &mut self.schedule {
-            Some(sc) => sc.after_step(&self.state),
+            Some(sc) => sc.save_state(s),
             None => Ok(()),
         }
     }
@@ -253,49 +287,152 @@ pub fn run<const D: usize, C: Communicator + 'static>(
     opts: &RunOptions,
     comm: C,
 ) -> Result<DistributedReport, CaseError> {
+    drive::<D, C>(case, case_dir, opts, comm, None)
+}
+
+/// Continues the distributed run in `run_dir` on the rank `comm` is, from the newest step
+/// that every rank has a checkpoint of (`checkpoints/checkpoint_<step>.rank<R>.ckpt`), on as
+/// many ranks as wrote them. Every rank must call it.
+pub fn resume<C: Communicator + 'static>(
+    run_dir: &Path,
+    ropts: &ResumeOptions,
+    mut comm: C,
+) -> Result<DistributedReport, CaseError> {
+    let (rank, ranks) = (comm.rank(), comm.size());
+    let refuse = |message: String| CaseError::Resume { run_dir: run_dir.display().to_string(), message };
+    let mine = checkpoints_of(run_dir, &rank_suffix(rank))?;
+    // The newest step every rank holds (a rank killed while writing may lack the newest).
+    let newest = mine.last().map_or(-1.0, |(k, _)| *k as Real);
+    let step = comm.min(newest);
+    let path = mine.iter().find(|(k, _)| *k as Real == step).map(|(_, p)| p.clone());
+    let state = path.as_ref().map(|p| sph_io::read_checkpoint(p));
+    // Every rank learns whether every rank can go on, so none waits for the others forever.
+    let ok = matches!(state, Some(Ok(_)));
+    if comm.min(if ok { 1.0 } else { 0.0 }) < 1.0 {
+        return Err(refuse(match (state, step < 0.0) {
+            (_, true) => format!(
+                "a rank has no checkpoint in {} (names checkpoint_<step>.rank<R>.ckpt; run the case again, \
+                 or resume with as many ranks as wrote them)",
+                checkpoint_dir(run_dir).display()
+            ),
+            (None, _) => {
+                format!("this rank ({rank}) has no checkpoint of step {step}, which every rank holds")
+            }
+            (Some(Err(e)), _) => e.to_string(),
+            (Some(Ok(_)), _) => format!("another rank than {rank} cannot read its checkpoint of step {step}"),
+        }));
+    }
+    let (Some(path), Some(Ok(state))) = (path, state) else { unreachable!("checked on every rank") };
+    let saved = state.counts_n("parallel.rank", 3).map_err(crate::run::state_error)?;
+    if saved[1] != ranks as u64 {
+        return Err(refuse(format!(
+            "{} was written by a run on {} ranks; resume it with mpirun -n {}",
+            path.display(),
+            saved[1],
+            saved[1]
+        )));
+    }
+    let (case, case_dir) = resumed_case(&state, &path, run_dir)?;
+    let opts = resumed_options(&state, run_dir, ropts)?;
+    match case.dimension {
+        2 => drive::<2, C>(&case, &case_dir, &opts, comm, Some(&state)),
+        3 => drive::<3, C>(&case, &case_dir, &opts, comm, Some(&state)),
+        d => Err(CaseError::invalid("dimension", d, "2 or 3")),
+    }
+}
+
+/// The decomposition a distributed run of `case` takes.
+fn decomposition<const D: usize>(case: &Case, particles: &ParticleSet<D>) -> Decomposition {
+    Decomposition {
+        axis: None,
+        halo_width: halo_width(case, particles),
+        // The skin of the solver's own neighbour list: a settlement about as often as it
+        // rebuilds.
+        skin: 0.1 * case.kernel.support() * case.h(),
+        // The cuts balance the fluid alone: on the 3D benchmark on two ranks, weighting a wall
+        // particle 0.3 or 1 took 34 s and 40 s against 30 s (docs/performance.md).
+        wall_weight: 0.0,
+        rebalance_above: 1.1,
+        rebalance_every: 100,
+    }
+}
+
+/// A distributed run, fresh or from a checkpoint, to its end.
+fn drive<const D: usize, C: Communicator + 'static>(
+    case: &Case,
+    case_dir: &Path,
+    opts: &RunOptions,
+    comm: C,
+    resume: Option<&State>,
+) -> Result<DistributedReport, CaseError> {
     check_supported(case)?;
     let (rank, ranks) = (comm.rank(), comm.size());
     let (solver, _) = build::solver::<D>(case)?;
-    let halo_width = halo_width(case, solver.particles());
-    // The skin of the solver's own neighbour list: a settlement about as often as it rebuilds.
-    let skin = 0.1 * case.kernel.support() * case.h();
-    // The cuts balance the fluid alone: on the 3D benchmark on two ranks, weighting a wall
-    // particle 0.3 or 1 took 34 s and 40 s against 30 s (docs/performance.md).
-    let wall_weight = 0.0;
-    let options = Decomposition {
-        axis: None,
-        halo_width,
-        skin,
-        wall_weight,
-        rebalance_above: 1.1,
-        rebalance_every: 100,
-    };
-    let mut d = Distributed::new(comm, solver, options)?;
+    let options = decomposition(case, solver.particles());
     let dir = &opts.out_dir;
-    if rank == 0 {
-        std::fs::create_dir_all(dir.join("vtk")).map_err(|e| CaseError::output(dir, e))?;
-        let case_path = dir.join("case.ron");
-        std::fs::write(&case_path, case.to_ron()?).map_err(|e| CaseError::output(&case_path, e))?;
+    let (mut d, start) = match resume {
+        None => {
+            let mut d = Distributed::new(comm, solver, options)?;
+            if rank == 0 {
+                std::fs::create_dir_all(dir.join("vtk")).map_err(|e| CaseError::output(dir, e))?;
+                let case_path = dir.join("case.ron");
+                std::fs::write(&case_path, case.to_ron()?).map_err(|e| CaseError::output(&case_path, e))?;
+            }
+            // Every rank waits until rank 0 has made the folders.
+            d.sum(&[0.0]);
+            (d, Start::Fresh)
+        }
+        Some(s) => (Distributed::resume(comm, solver, options, s)?, Start::Resume(s)),
+    };
+    let mut books = Books::create(opts, rank, start)?;
+    if resume.is_none() {
+        books.write(&mut d, case, opts)?;
     }
-    // Every rank waits until rank 0 has made the folders.
-    d.sum(&[0.0]);
-    let mut books = Books::create(opts, rank)?;
-    books.write(&mut d, case, opts)?;
-    let mut measures = Measures::create(case, case_dir, opts, &mut d)?;
+    let mut measures = Measures::create(case, case_dir, opts, &mut d, start)?;
+    let mut checkpoints = Checkpointer::new(opts.checkpoint, dir, resume, d.solver().time())?.for_rank(rank);
+    let clock = match resume {
+        Some(s) => RunClock::restore(s)?,
+        None => RunClock::default(),
+    };
     let end_time = opts.end_time.unwrap_or(case.end_time);
-    let start = Instant::now();
+    let started = Instant::now();
     let result = loop {
         let t = d.solver().time();
         if t >= end_time || opts.max_steps.is_some_and(|m| d.solver().steps() >= m) {
             break Ok(());
         }
         if let Err(e) = d.step() {
-            break Err(e);
+            break Err(e.into());
         }
         books.write(&mut d, case, opts)?;
-        measures.after_step(&mut d)?;
+        let (time, steps) = (d.solver().time(), d.solver().steps());
+        let interrupted = opts.interrupt.as_ref().is_some_and(|f| f.load(Ordering::Relaxed))
+            || opts.interrupt_at_step.is_some_and(|k| steps >= k);
+        let [interrupted, due] = measures.after_step(&mut d, [interrupted, checkpoints.due(time)])?;
+        if interrupted || due {
+            let mut s = State::new();
+            let clock =
+                RunClock { wall_seconds: clock.wall_seconds + started.elapsed().as_secs_f64(), ..clock };
+            save_run(&mut s, case, case_dir, opts, &clock)?;
+            d.save_state(&mut s);
+            books.save_state(&mut s)?;
+            measures.save_state(&mut s)?;
+            let path = checkpoints.write(&mut s, time, steps)?;
+            if interrupted {
+                break Err(CaseError::Interrupted {
+                    time,
+                    step: steps,
+                    checkpoint: path.display().to_string(),
+                    run_dir: dir.display().to_string(),
+                });
+            }
+        }
     };
-    let wall_seconds = start.elapsed().as_secs_f64();
+    let wall_seconds = clock.wall_seconds + started.elapsed().as_secs_f64();
+    if let Err(e @ CaseError::Interrupted { .. }) = result {
+        // Files are flushed by the checkpoint; nothing is measured of a run cut short.
+        return Err(e);
+    }
     // The last state, stable or not, stays on disk.
     books.snapshot(&mut d, opts)?;
     let ending = if result.is_ok() { Ending::Finished } else { Ending::Unstable };
@@ -324,20 +461,66 @@ struct Books {
     snapshots: usize,
 }
 
+/// The keys of the distributed run's own books in a checkpoint.
+const BOOKS_DUE: &str = "distributed.books.due";
+const BOOKS_CSV: &str = "distributed.books.csv";
+const BOOKS_PVD_TIMES: &str = "distributed.books.pvd_times";
+const BOOKS_PVD_FILES: &str = "distributed.books.pvd_files";
+
 const HEADER: [&str; 9] =
     ["time", "step", "dt", "fluid", "halo", "max_owned", "mass", "kinetic_energy", "rebalances"];
 
 impl Books {
-    fn create(opts: &RunOptions, rank: usize) -> Result<Self, CaseError> {
+    fn create(opts: &RunOptions, rank: usize, start: Start) -> Result<Self, CaseError> {
         let dir = &opts.out_dir;
         let (diagnostics, series) = if rank == 0 {
-            let csv = CsvWriter::create(&dir.join("diagnostics.csv"), &HEADER)?;
-            let pvd = opts.write_vtk.then(|| PvdSeries::new(dir, "particles")).transpose()?;
+            let csv = start.csv(&dir.join("diagnostics.csv"), &HEADER, BOOKS_CSV)?;
+            let pvd = match (opts.write_vtk, start) {
+                (false, _) => None,
+                (true, Start::Fresh) => Some(PvdSeries::new(dir, "particles")?),
+                (true, Start::Resume(s)) => {
+                    let times = s.reals(BOOKS_PVD_TIMES).map_err(state_error)?;
+                    let names = s.text(BOOKS_PVD_FILES).map_err(state_error)?;
+                    let names: Vec<&str> =
+                        if names.is_empty() { Vec::new() } else { names.split('\n').collect() };
+                    if names.len() != times.len() {
+                        return Err(CaseError::invalid(
+                            BOOKS_PVD_FILES,
+                            format!("{} files", names.len()),
+                            format!("one file per time ({})", times.len()),
+                        ));
+                    }
+                    let entries = times.iter().zip(names).map(|(&t, n)| (t, n.to_string())).collect();
+                    Some(PvdSeries::resume(dir, "particles", entries)?)
+                }
+            };
             (Some(csv), pvd)
         } else {
             (None, None)
         };
-        Ok(Self { diagnostics, series, next_row: 0.0, next_snapshot: 0.0, snapshots: 0 })
+        let (next_row, next_snapshot, snapshots) = match start {
+            Start::Fresh => (0.0, 0.0, 0),
+            Start::Resume(s) => {
+                let v = s.reals_n(BOOKS_DUE, 3).map_err(state_error)?;
+                (v[0], v[1], v[2] as usize)
+            }
+        };
+        Ok(Self { diagnostics, series, next_row, next_snapshot, snapshots })
+    }
+
+    /// When the next row and snapshot are due and how many snapshots were written (every
+    /// rank), and the length of `diagnostics.csv` and the snapshot series (rank 0).
+    fn save_state(&mut self, s: &mut State) -> Result<(), CaseError> {
+        s.put_reals(BOOKS_DUE, &[self.next_row, self.next_snapshot, self.snapshots as Real]);
+        if let Some(csv) = &mut self.diagnostics {
+            s.put_count(BOOKS_CSV, csv.flushed_len()?);
+        }
+        if let Some(series) = &self.series {
+            let e = series.entries();
+            s.put_reals(BOOKS_PVD_TIMES, &e.iter().map(|(t, _)| *t).collect::<Vec<_>>());
+            s.put_text(BOOKS_PVD_FILES, &e.iter().map(|(_, n)| n.as_str()).collect::<Vec<_>>().join("\n"));
+        }
+        Ok(())
     }
 
     /// A diagnostics row and a snapshot when due (every rank calls this after every step).

@@ -393,6 +393,24 @@ fn resume(
 ) -> Result<(), String> {
     set_threads(threads)?;
     let ropts = ResumeOptions { progress, from, interrupt: Some(interrupt_flag()?), interrupt_at_step: None };
+    #[cfg(feature = "mpi")]
+    {
+        use sph_parallel::Communicator;
+        let world = sph_parallel::MpiWorld::init().map_err(|e| e.to_string())?;
+        if world.size() > 1 {
+            if ropts.from.is_some() {
+                return Err("resume --from names one file; a run across processes resumes from the newest \
+                            step every rank has a checkpoint of (leave --from out)"
+                    .into());
+            }
+            let rank = world.rank();
+            if rank == 0 {
+                eprintln!("resuming {} on {} ranks", run_dir.display(), world.size());
+            }
+            let report = sph_cases::distributed::resume(&run_dir, &ropts, world);
+            return finish_mpi(report, rank, &run_dir);
+        }
+    }
     eprintln!("resuming {}", run_dir.display());
     finish_run(sph_cases::run::resume(&run_dir, &ropts), &run_dir)
 }
@@ -451,11 +469,36 @@ fn run_mpi(
             eprintln!("not written across ranks yet: {}", left_out.join(", "));
         }
     }
+    opts.interrupt = Some(interrupt_flag()?);
+    opts.checkpoint = match args.checkpoint_every {
+        None => CheckpointEvery::default(),
+        Some(t) => CheckpointEvery::simulated(t).map_err(|e| e.to_string())?,
+    };
     let report = match case.dimension {
         2 => sph_cases::distributed::run::<2, _>(&case, case_dir, &opts, world),
         _ => sph_cases::distributed::run::<3, _>(&case, case_dir, &opts, world),
-    }
-    .map_err(|e| format!("rank {rank}: {e}"))?;
+    };
+    finish_mpi(report, rank, &out_dir)
+}
+
+/// The end of a run across processes: rank 0's report, or the message of an interrupted run
+/// and exit status 130, or the rank's error.
+#[cfg(feature = "mpi")]
+fn finish_mpi(
+    report: Result<sph_cases::distributed::DistributedReport, CaseError>,
+    rank: usize,
+    out_dir: &std::path::Path,
+) -> Result<(), String> {
+    let report = match report {
+        Ok(r) => r,
+        Err(e @ CaseError::Interrupted { .. }) => {
+            if rank == 0 {
+                eprintln!("{e}");
+            }
+            std::process::exit(130);
+        }
+        Err(e) => return Err(format!("rank {rank}: {e}\noutput written so far is in {}", out_dir.display())),
+    };
     if rank == 0 {
         say!(
             "ranks: {}, steps: {}, simulated {:.4} s in {:.2} s wall-clock; {} particles, halo {:.1}% of them, {} rebalances",

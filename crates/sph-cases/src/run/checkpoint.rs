@@ -55,7 +55,7 @@ impl CheckpointEvery {
         s.put_real("run.checkpoint_value", value);
     }
 
-    pub(super) fn restore(s: &State) -> Result<Self, CaseError> {
+    pub(crate) fn restore(s: &State) -> Result<Self, CaseError> {
         let v = s.real("run.checkpoint_value").map_err(state_error)?;
         match s.count("run.checkpoint_kind").map_err(state_error)? {
             0 if v.is_finite() && v > 0.0 && Duration::try_from_secs_f64(v).is_ok() => {
@@ -79,6 +79,18 @@ pub fn checkpoint_dir(run_dir: &Path) -> PathBuf {
 
 /// The checkpoints of a run folder, oldest first, with their step numbers.
 pub fn checkpoints(run_dir: &Path) -> Result<Vec<(u64, PathBuf)>, CaseError> {
+    checkpoints_of(run_dir, "")
+}
+
+/// The file name suffix of rank `rank`'s checkpoints in a distributed run
+/// (`checkpoint_<step>.rank<R>.ckpt`).
+pub fn rank_suffix(rank: usize) -> String {
+    format!(".rank{rank}")
+}
+
+/// The checkpoints of a run folder whose names end in `suffix` before `.ckpt` (those of a
+/// run in one process: ""; of a rank: [`rank_suffix`]), oldest first, with their steps.
+pub fn checkpoints_of(run_dir: &Path, suffix: &str) -> Result<Vec<(u64, PathBuf)>, CaseError> {
     let dir = checkpoint_dir(run_dir);
     let entries = match std::fs::read_dir(&dir) {
         Ok(e) => e,
@@ -89,7 +101,10 @@ pub fn checkpoints(run_dir: &Path) -> Result<Vec<(u64, PathBuf)>, CaseError> {
     for e in entries {
         let path = e.map_err(|e| CaseError::output(&dir, e))?.path();
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        let step = name.strip_prefix("checkpoint_").and_then(|n| n.strip_suffix(".ckpt"));
+        let step = name
+            .strip_prefix("checkpoint_")
+            .and_then(|n| n.strip_suffix(".ckpt"))
+            .and_then(|n| n.strip_suffix(suffix));
         if let Some(step) = step.and_then(|s| s.parse::<u64>().ok()) {
             out.push((step, path));
         }
@@ -99,16 +114,18 @@ pub fn checkpoints(run_dir: &Path) -> Result<Vec<(u64, PathBuf)>, CaseError> {
 }
 
 /// Decides when the next checkpoint is due and writes it.
-pub(super) struct Checkpointer {
+pub(crate) struct Checkpointer {
     every: CheckpointEvery,
     dir: PathBuf,
+    /// What the file names end in before `.ckpt` (a rank's: [`rank_suffix`]).
+    suffix: String,
     /// The simulated time of the next checkpoint (with [`CheckpointEvery::Simulated`]), s.
     next: Real,
     last_wall: Instant,
 }
 
 impl Checkpointer {
-    pub(super) fn new(
+    pub(crate) fn new(
         every: CheckpointEvery,
         run_dir: &Path,
         resume: Option<&State>,
@@ -131,11 +148,24 @@ impl Checkpointer {
                 format!("a time within one checkpoint interval after the run's time {time} s"),
             ));
         }
-        Ok(Self { every, dir: checkpoint_dir(run_dir), next, last_wall: Instant::now() })
+        Ok(Self {
+            every,
+            dir: checkpoint_dir(run_dir),
+            suffix: String::new(),
+            next,
+            last_wall: Instant::now(),
+        })
+    }
+
+    /// The checkpoints of rank `rank` of a distributed run: named with [`rank_suffix`], the
+    /// newest two of this rank kept.
+    pub(crate) fn for_rank(mut self, rank: usize) -> Self {
+        self.suffix = rank_suffix(rank);
+        self
     }
 
     /// Whether a checkpoint is due after a step that ended at `time`.
-    pub(super) fn due(&self, time: Real) -> bool {
+    pub(crate) fn due(&self, time: Real) -> bool {
         match self.every {
             CheckpointEvery::Wall(d) => self.last_wall.elapsed() >= d,
             CheckpointEvery::Simulated(_) => time >= self.next,
@@ -145,17 +175,17 @@ impl Checkpointer {
 
     /// Records the schedule's own state in `s` (the time of the next checkpoint after this
     /// one), writes `s` as the checkpoint of `step` and keeps only the newest two.
-    pub(super) fn write(&mut self, s: &mut State, time: Real, step: u64) -> Result<PathBuf, CaseError> {
+    pub(crate) fn write(&mut self, s: &mut State, time: Real, step: u64) -> Result<PathBuf, CaseError> {
         if let CheckpointEvery::Simulated(t) = self.every {
             advance(&mut self.next, time, t);
         }
         self.every.save(s);
         s.put_real("run.next_checkpoint", self.next);
         std::fs::create_dir_all(&self.dir).map_err(|e| CaseError::output(&self.dir, e))?;
-        let path = self.dir.join(format!("checkpoint_{step:012}.ckpt"));
+        let path = self.dir.join(format!("checkpoint_{step:012}{}.ckpt", self.suffix));
         sph_io::write_checkpoint(&path, s)?;
         let run_dir = self.dir.parent().unwrap_or(Path::new("."));
-        let all = checkpoints(run_dir)?;
+        let all = checkpoints_of(run_dir, &self.suffix)?;
         for (_, old) in all.iter().take(all.len().saturating_sub(2)) {
             std::fs::remove_file(old).map_err(|e| CaseError::output(old, e))?;
         }

@@ -14,7 +14,10 @@ mod outputs;
 mod validation;
 mod wave_train;
 
-pub use checkpoint::{checkpoint_dir, checkpoints, CheckpointEvery, DEFAULT_CHECKPOINT_WALL};
+pub(crate) use checkpoint::Checkpointer;
+pub use checkpoint::{
+    checkpoint_dir, checkpoints, checkpoints_of, rank_suffix, CheckpointEvery, DEFAULT_CHECKPOINT_WALL,
+};
 pub use observer::{state_error, Ending, Findings, Observer, RunState, Start};
 pub use outputs::gauge_level;
 pub use wave_train::{wave_field, wave_report};
@@ -22,7 +25,6 @@ pub use wave_train::{wave_field, wave_report};
 use crate::build::{self, BuildInfo};
 use crate::case::Case;
 use crate::CaseError;
-use checkpoint::Checkpointer;
 use indicatif::{ProgressBar, ProgressStyle};
 use observer::state_key;
 use sph_analysis::front::FrontError;
@@ -161,13 +163,26 @@ pub fn resume(run_dir: &Path, ropts: &ResumeOptions) -> Result<RunReport, CaseEr
         });
         refuse(format!("{e}{hint}"))
     })?;
+    let (case, case_dir) = resumed_case(&state, &path, run_dir)?;
+    let opts = resumed_options(&state, run_dir, ropts)?;
+    match case.dimension {
+        2 => run_dim::<2>(&case, &case_dir, &opts, Some(&state)),
+        3 => run_dim::<3>(&case, &case_dir, &opts, Some(&state)),
+        d => Err(CaseError::invalid("dimension", d, "2 or 3")),
+    }
+}
+
+/// The case a checkpoint (read from `path`) holds and the folder its relative paths are read
+/// from; refused unless it is the case of the run folder `run_dir` (a checkpoint of another
+/// run, copied in by mistake, would continue that run here).
+pub(crate) fn resumed_case(state: &State, path: &Path, run_dir: &Path) -> Result<(Case, PathBuf), CaseError> {
+    let refuse = |message: String| CaseError::Resume { run_dir: run_dir.display().to_string(), message };
     let text = |key: &str| {
         state.text(key).map(str::to_string).map_err(|e| refuse(format!("{}: {e}", path.display())))
     };
     let case = Case::from_ron(&text("run.case")?)
         .map_err(|e| refuse(format!("the case in {}: {e}", path.display())))?;
     let case_dir = PathBuf::from(text("run.case_dir")?);
-    // A checkpoint of another run (copied in by mistake) would continue that run here.
     let here = run_dir.join("case.ron");
     let folder_case =
         std::fs::read_to_string(&here).map_err(|e| refuse(format!("{}: {e}", here.display())))?;
@@ -179,23 +194,27 @@ pub fn resume(run_dir: &Path, ropts: &ResumeOptions) -> Result<RunReport, CaseEr
             here.display()
         )));
     }
+    Ok((case, case_dir))
+}
+
+/// The options a checkpoint recorded, for a run resumed in `run_dir` with `ropts`.
+pub(crate) fn resumed_options(
+    state: &State,
+    run_dir: &Path,
+    ropts: &ResumeOptions,
+) -> Result<RunOptions, CaseError> {
     let end = state.real("run.end_time").map_err(state_error)?;
     let max_steps = state.count("run.max_steps").map_err(state_error)?;
-    let opts = RunOptions {
+    Ok(RunOptions {
         out_dir: run_dir.to_path_buf(),
         progress: ropts.progress,
         max_steps: (max_steps != u64::MAX).then_some(max_steps),
         end_time: end.is_finite().then_some(end),
         write_vtk: state.count("run.write_vtk").map_err(state_error)? == 1,
-        checkpoint: CheckpointEvery::restore(&state)?,
+        checkpoint: CheckpointEvery::restore(state)?,
         interrupt: ropts.interrupt.clone(),
         interrupt_at_step: ropts.interrupt_at_step,
-    };
-    match case.dimension {
-        2 => run_dim::<2>(&case, &case_dir, &opts, Some(&state)),
-        3 => run_dim::<3>(&case, &case_dir, &opts, Some(&state)),
-        d => Err(CaseError::invalid("dimension", d, "2 or 3")),
-    }
+    })
 }
 
 /// Which observers a run makes.
@@ -329,13 +348,13 @@ fn run_dim<const D: usize>(
 
 /// The run's own books across restarts: particle-steps taken and wall-clock time spent, s.
 #[derive(Debug, Clone, Copy, Default)]
-struct RunClock {
-    particle_steps: Real,
-    wall_seconds: Real,
+pub(crate) struct RunClock {
+    pub(crate) particle_steps: Real,
+    pub(crate) wall_seconds: Real,
 }
 
 impl RunClock {
-    fn restore(s: &State) -> Result<Self, CaseError> {
+    pub(crate) fn restore(s: &State) -> Result<Self, CaseError> {
         let v = s.reals_n("run.clock", 2).map_err(state_error)?;
         Ok(Self { particle_steps: v[0], wall_seconds: v[1] })
     }
@@ -343,7 +362,7 @@ impl RunClock {
 
 /// What a checkpoint needs besides the solver and the observers: the case as run, the folder
 /// its relative paths are read from, the options and the run's books.
-fn save_run(
+pub(crate) fn save_run(
     s: &mut State,
     case: &Case,
     case_dir: &Path,
@@ -374,7 +393,7 @@ impl<'a, const D: usize> Schedule<'a, D> {
     }
 
     /// Writes the observers' names, when each is due and each one's own state.
-    fn save_state(&mut self, s: &mut State) -> Result<(), CaseError> {
+    pub(crate) fn save_state(&mut self, s: &mut State) -> Result<(), CaseError> {
         let names: Vec<&str> = self.observers.iter().map(|o| o.name()).collect();
         s.put_text("schedule.names", &names.join(","));
         s.put_reals("schedule.due", &self.due.iter().flat_map(|&(n, l)| [n, l]).collect::<Vec<_>>());
@@ -386,7 +405,7 @@ impl<'a, const D: usize> Schedule<'a, D> {
     }
 
     /// Reads back when each observer is due (the observers read their own state when made).
-    fn restore(&mut self, s: &State, time: Real) -> Result<(), CaseError> {
+    pub(crate) fn restore(&mut self, s: &State, time: Real) -> Result<(), CaseError> {
         let names: Vec<&str> = self.observers.iter().map(|o| o.name()).collect();
         let saved = s.text("schedule.names").map_err(state_error)?;
         if saved != names.join(",") {
