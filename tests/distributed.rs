@@ -44,14 +44,23 @@ fn divided(ranks: usize, options: Decomposition) -> Divided {
     divided_run(&case(), ranks, |_| options)
 }
 
-/// The case divided among `ranks` threads, each with the options `options` gives for its
-/// solver, stepped STEPS times and gathered.
 fn divided_run(
     case: &sph_cases::case::Case,
     ranks: usize,
     options: impl Fn(&sph_solver::Solver<2>) -> Decomposition + Sync,
 ) -> Divided {
-    let options = &options;
+    divided_at(case, ranks, options, None)
+}
+
+/// The case divided among `ranks` threads, each with the options `options` gives for its
+/// solver, at the balanced cuts or at `cuts`, stepped STEPS times and gathered.
+fn divided_at(
+    case: &sph_cases::case::Case,
+    ranks: usize,
+    options: impl Fn(&sph_solver::Solver<2>) -> Decomposition + Sync,
+    cuts: Option<Vec<Real>>,
+) -> Divided {
+    let (options, cuts) = (&options, &cuts);
     let results: Vec<_> = std::thread::scope(|s| {
         let handles: Vec<_> = ThreadRank::group(ranks)
             .into_iter()
@@ -59,7 +68,10 @@ fn divided_run(
                 s.spawn(move || {
                     let (solver, _) = build::solver::<2>(case).unwrap();
                     let o = options(&solver);
-                    let mut d = Distributed::new(comm, solver, o).unwrap();
+                    let mut d = match cuts {
+                        None => Distributed::new(comm, solver, o).unwrap(),
+                        Some(c) => Distributed::with_cuts(comm, solver, o, c.clone()).unwrap(),
+                    };
                     for _ in 0..STEPS {
                         d.step().unwrap();
                     }
@@ -196,6 +208,24 @@ fn a_halo_short_of_the_support_is_seen() {
     let diff = differences(&whole, &divided(2, short).particles);
     println!("halo of half the support: differences {diff:?}");
     assert!(diff[2] > 1e-6, "a cut halo went unseen: {diff:?}");
+}
+
+/// Cuts through the open boundaries' zones: the cylinder's inlet (x from -0.067 to 0 m,
+/// its density taken from the fluid at each buffer particle's mirror image) and outlet (2.5 to
+/// 2.567 m, its velocity taken from the fluid) each cut in two, on three ranks that keep their
+/// cuts. A buffer particle in the halo is set from fluid up to one support and twice the zone's
+/// thickness away, which the halo holds (`sph_cases::distributed::halo_width`).
+#[test]
+fn cuts_through_the_inlet_and_the_outlet_step_as_the_undivided_run() {
+    let cylinder = common::case_with("cylinder_re20_2d.ron", &[("dp", "0.016666666666666666")]);
+    let whole = undivided_run(&cylinder);
+    let d = divided_at(&cylinder, 3, case_options(&cylinder, 0), Some(vec![-0.03, 2.53]));
+    let diff = differences_over(&whole, &d.particles, 2.7);
+    println!("cylinder, cuts at -0.03 and 2.53 m: halo {:?}, differences {diff:?}", d.halo);
+    assert!(d.halo.iter().all(|&h| h > 0), "every rank holds a halo: {:?}", d.halo);
+    for (what, e) in ["position", "velocity", "density"].iter().zip(diff) {
+        assert!(e <= 1e-12, "{what} differs by {e:e} (relative)");
+    }
 }
 
 /// A run in one process and the same run on four ranks (`sph_cases::distributed::run`, ranks

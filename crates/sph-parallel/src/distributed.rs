@@ -82,7 +82,32 @@ pub struct Distributed<const D: usize, C: Communicator> {
 impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
     /// Divides a solver that every rank built from the same case: the cuts balance the whole
     /// set's fluid, and each rank keeps the particles of its slab.
-    pub fn new(comm: C, mut solver: Solver<D>, options: Decomposition) -> Result<Self, ParallelError> {
+    pub fn new(comm: C, solver: Solver<D>, options: Decomposition) -> Result<Self, ParallelError> {
+        Self::divide(comm, solver, options, None)
+    }
+
+    /// Divides as [`Distributed::new`] does, at the cuts `cuts` (increasing, one fewer than
+    /// the ranks) instead of balanced ones: for a study of where the cuts fall, or a test
+    /// that puts a cut through a body or an open boundary's zone. The cuts still move when
+    /// the balance is looked at (`rebalance_every`), unless that is 0.
+    pub fn with_cuts(
+        comm: C,
+        solver: Solver<D>,
+        options: Decomposition,
+        cuts: Vec<Real>,
+    ) -> Result<Self, ParallelError> {
+        if cuts.len() + 1 != comm.size() {
+            return Err(ParallelError::config("cuts", cuts.len(), "one fewer cuts than ranks"));
+        }
+        Self::divide(comm, solver, options, Some(cuts))
+    }
+
+    fn divide(
+        comm: C,
+        mut solver: Solver<D>,
+        options: Decomposition,
+        cuts: Option<Vec<Real>>,
+    ) -> Result<Self, ParallelError> {
         check_options(&options)?;
         let (rank, size) = (comm.rank(), comm.size());
         let p = solver.particles_mut();
@@ -100,7 +125,10 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
             ));
         }
         let p = solver.particles_mut();
-        let slabs = local_cuts(p, axis, size, options.wall_weight)?;
+        let slabs = match cuts {
+            None => local_cuts(p, axis, size, options.wall_weight)?,
+            Some(c) => Slabs::new(axis, c)?,
+        };
         let elsewhere: Vec<bool> = p.positions().iter().map(|x| slabs.owner(x[axis]) != rank).collect();
         p.remove_where(|i| elsewhere[i]);
         let mut d = Self::assemble(comm, solver, slabs, halo, options);
