@@ -60,27 +60,18 @@ fn divided_at(
     options: impl Fn(&sph_solver::Solver<2>) -> Decomposition + Sync,
     cuts: Option<Vec<Real>>,
 ) -> Divided {
-    let (options, cuts) = (&options, &cuts);
-    let results: Vec<_> = std::thread::scope(|s| {
-        let handles: Vec<_> = ThreadRank::group(ranks)
-            .into_iter()
-            .map(|comm| {
-                s.spawn(move || {
-                    let (solver, _) = build::solver::<2>(case).unwrap();
-                    let o = options(&solver);
-                    let mut d = match cuts {
-                        None => Distributed::new(comm, solver, o).unwrap(),
-                        Some(c) => Distributed::with_cuts(comm, solver, o, c.clone()).unwrap(),
-                    };
-                    for _ in 0..STEPS {
-                        d.step().unwrap();
-                    }
-                    let halo = d.counts().halo;
-                    (d.gather().unwrap(), d.rebalances(), halo, d.solver().time(), d.settlements())
-                })
-            })
-            .collect();
-        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    let results = threads(ranks, |comm| {
+        let (solver, _) = build::solver::<2>(case).unwrap();
+        let o = options(&solver);
+        let mut d = match &cuts {
+            None => Distributed::new(comm, solver, o).unwrap(),
+            Some(c) => Distributed::with_cuts(comm, solver, o, c.clone()).unwrap(),
+        };
+        for _ in 0..STEPS {
+            d.step().unwrap();
+        }
+        let halo = d.counts().halo;
+        (d.gather().unwrap(), d.rebalances(), halo, d.solver().time(), d.settlements())
     });
     let halo = results.iter().map(|r| r.2).collect();
     let (p, rebalances, _, time, settlements) = results.into_iter().next().unwrap();
@@ -249,26 +240,10 @@ fn a_distributed_run_measures_what_one_process_measures() {
     let one_opts = common::options("measures-one");
     let one = sph_cases::run::run_case(&case, &cases, &one_opts).unwrap();
     let opts = common::options("measures-two");
-    let reports: Vec<_> = std::thread::scope(|s| {
-        let handles: Vec<_> = ThreadRank::group(4)
-            .into_iter()
-            .map(|comm| {
-                let (case, cases, opts) = (&case, &cases, &opts);
-                s.spawn(move || sph_cases::distributed::run::<2, _>(case, cases, opts, comm).unwrap())
-            })
-            .collect();
-        handles.into_iter().map(|h| h.join().unwrap()).collect()
-    });
+    let reports = threads(4, |comm| sph_cases::distributed::run::<2, _>(&case, &cases, &opts, comm).unwrap());
     let two = &reports[0];
     assert_eq!(two.steps, one.steps, "steps");
-    let (a, b) =
-        (common::csv(&one_opts.out_dir.join("forces.csv")), common::csv(&opts.out_dir.join("forces.csv")));
-    assert!(a.len() > 5, "forces.csv has {} rows", a.len());
-    assert_eq!(a.len(), b.len(), "forces.csv rows");
-    let scale = a.iter().flatten().fold(0.0 as Real, |m, v| m.max(v.abs()));
-    let worst = a.iter().flatten().zip(b.iter().flatten()).map(|(x, y)| (x - y).abs()).fold(0.0, Real::max);
-    println!("forces.csv: {} rows, largest value {scale:.4e}, largest difference {worst:.3e}", a.len());
-    assert!(worst <= 1e-9 * scale, "forces.csv differs by {worst:e} (largest value {scale:e})");
+    common::assert_same_forces(&one_opts.out_dir, &opts.out_dir);
     let (w1, w2) = (one.waves.as_ref().unwrap(), two.findings.waves.as_ref().unwrap());
     println!("lift {} / {} N/m, drag {} / {} N/m", w1.lift, w2.lift, w1.drag, w2.drag);
     assert!(w1.lift.abs() > 1.0, "the foil carries a load: {} N/m", w1.lift);

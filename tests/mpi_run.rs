@@ -21,13 +21,19 @@ const STEPS: u64 = 200;
 
 /// Runs `cases/{file}` with `sets` on two MPI processes into `out`.
 fn mpirun(file: &str, sets: &[(&str, &str)], out: &Path) {
+    mpirun_with(file, sets, out, &[]);
+}
+
+/// As [`mpirun`], with the further options `more` of `sph-cases run`.
+fn mpirun_with(file: &str, sets: &[(&str, &str)], out: &Path, more: &[&str]) {
     let mut cmd = Command::new("mpirun");
     cmd.args(["--allow-run-as-root", "--oversubscribe", "-n", "2"])
         .arg(env!("CARGO_BIN_EXE_sph-cases"))
         .arg("run")
         .arg(common::root().join("cases").join(file))
         .args(["--quiet", "--threads", "1", "--max-steps", &STEPS.to_string(), "--out"])
-        .arg(out);
+        .arg(out)
+        .args(more);
     for (k, v) in sets {
         cmd.args(["--set", &format!("{k}={v}")]);
     }
@@ -84,13 +90,7 @@ fn the_coarse_hydrofoil_on_two_processes_steps_and_measures_as_one() {
     let case = common::case_with("duncan_hydrofoil_2d.ron", &sets);
     let opts = sph_cases::run::RunOptions { max_steps: Some(STEPS), ..common::options("mpi_run-foil-one") };
     sph_cases::run::run_case(&case, &common::root().join("cases"), &opts).unwrap();
-    let (a, b) = (common::csv(&opts.out_dir.join("forces.csv")), common::csv(&out.join("forces.csv")));
-    assert!(a.len() > 5, "forces.csv has {} rows", a.len());
-    assert_eq!(a.len(), b.len(), "forces.csv rows");
-    let scale = a.iter().flatten().fold(0.0 as Real, |m, v| m.max(v.abs()));
-    let worst = a.iter().flatten().zip(b.iter().flatten()).map(|(x, y)| (x - y).abs()).fold(0.0, Real::max);
-    println!("forces.csv: {} rows, largest value {scale:.4e}, largest difference {worst:.3e}", a.len());
-    assert!(worst <= 1e-9 * scale, "forces.csv differs by {worst:e} (largest value {scale:e})");
+    common::assert_same_forces(&opts.out_dir, &out);
 }
 
 /// `mpirun -n 2 sph-cases resume`: a run of 200 steps with a checkpoint every 0.02 s of
@@ -100,18 +100,7 @@ fn the_coarse_hydrofoil_on_two_processes_steps_and_measures_as_one() {
 fn two_mpi_processes_resume_from_their_checkpoints() {
     let sets = [("dp", "0.019818181818181818"), ("diagnostics_interval", "0.005")];
     let out = common::out_dir("mpi_run-resume");
-    let mut cmd = Command::new("mpirun");
-    cmd.args(["--allow-run-as-root", "--oversubscribe", "-n", "2"])
-        .arg(env!("CARGO_BIN_EXE_sph-cases"))
-        .arg("run")
-        .arg(common::root().join("cases/duncan_hydrofoil_2d.ron"))
-        .args(["--quiet", "--threads", "1", "--max-steps", &STEPS.to_string(), "--checkpoint-every", "0.02"])
-        .arg("--out")
-        .arg(&out);
-    for (k, v) in sets {
-        cmd.args(["--set", &format!("{k}={v}")]);
-    }
-    assert!(cmd.status().expect("mpirun starts").success(), "the run");
+    mpirun_with("duncan_hydrofoil_2d.ron", &sets, &out, &["--checkpoint-every", "0.02"]);
     let first = common::last_snapshot(&out, 2);
     let forces = std::fs::read_to_string(out.join("forces.csv")).unwrap();
     let newest = sph_cases::run::checkpoints_of(&out, &sph_cases::run::rank_suffix(1)).unwrap();

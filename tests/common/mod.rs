@@ -181,3 +181,16 @@ pub fn csv(path: &Path) -> Vec<Vec<f64>> {
     let text = std::fs::read_to_string(path).unwrap();
     text.lines().skip(1).map(|l| l.split(',').map(|v| v.trim().parse().unwrap()).collect()).collect()
 }
+
+/// Asserts that two runs wrote the same `forces.csv` to round-off: as many rows (more than
+/// five), every value within 1e-9 of the largest. Loads summed over ranks in another order
+/// differ in their last bits, a load left out by whole newtons.
+pub fn assert_same_forces(one: &Path, other: &Path) {
+    let (a, b) = (csv(&one.join("forces.csv")), csv(&other.join("forces.csv")));
+    assert!(a.len() > 5, "forces.csv has {} rows", a.len());
+    assert_eq!(a.len(), b.len(), "forces.csv rows");
+    let scale = a.iter().flatten().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let worst = a.iter().flatten().zip(b.iter().flatten()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    println!("forces.csv: {} rows, largest value {scale:.4e}, largest difference {worst:.3e}", a.len());
+    assert!(worst <= 1e-9 * scale, "forces.csv differs by {worst:e} (largest value {scale:e})");
+}

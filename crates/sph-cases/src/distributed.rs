@@ -25,9 +25,9 @@
 use crate::build;
 use crate::case::{BoundaryName, Case};
 use crate::run::{
-    checkpoint_dir, checkpoints_of, observers, rank_suffix, resumed_case, resumed_options, save_run,
-    state_error, Checkpointer, Ending, Findings, ObserverSet, ResumeOptions, RunClock, RunOptions, RunState,
-    Schedule, Start,
+    checkpoint_dir, checkpoints_of, observers, particle_series, rank_suffix, resumed_case, resumed_options,
+    save_particle_series, save_run, state_error, Checkpointer, Ending, Findings, ObserverSet, ResumeOptions,
+    RunClock, RunOptions, RunState, Schedule, Start,
 };
 use crate::CaseError;
 use sph_boundary::open::Exchange;
@@ -298,7 +298,7 @@ pub fn resume<C: Communicator + 'static>(
     ropts: &ResumeOptions,
     mut comm: C,
 ) -> Result<DistributedReport, CaseError> {
-    let (rank, ranks) = (comm.rank(), comm.size());
+    let rank = comm.rank();
     let refuse = |message: String| CaseError::Resume { run_dir: run_dir.display().to_string(), message };
     let mine = checkpoints_of(run_dir, &rank_suffix(rank))?;
     // The newest step every rank holds (a rank killed while writing may lack the newest).
@@ -323,15 +323,7 @@ pub fn resume<C: Communicator + 'static>(
         }));
     }
     let (Some(path), Some(Ok(state))) = (path, state) else { unreachable!("checked on every rank") };
-    let saved = state.counts_n("parallel.rank", 3).map_err(crate::run::state_error)?;
-    if saved[1] != ranks as u64 {
-        return Err(refuse(format!(
-            "{} was written by a run on {} ranks; resume it with mpirun -n {}",
-            path.display(),
-            saved[1],
-            saved[1]
-        )));
-    }
+    // The number of ranks is checked against the file's by Distributed::resume.
     let (case, case_dir) = resumed_case(&state, &path, run_dir)?;
     let opts = resumed_options(&state, run_dir, ropts)?;
     match case.dimension {
@@ -464,8 +456,7 @@ struct Books {
 /// The keys of the distributed run's own books in a checkpoint.
 const BOOKS_DUE: &str = "distributed.books.due";
 const BOOKS_CSV: &str = "distributed.books.csv";
-const BOOKS_PVD_TIMES: &str = "distributed.books.pvd_times";
-const BOOKS_PVD_FILES: &str = "distributed.books.pvd_files";
+const BOOKS_PVD: &str = "distributed.books.pvd";
 
 const HEADER: [&str; 9] =
     ["time", "step", "dt", "fluid", "halo", "max_owned", "mass", "kinetic_energy", "rebalances"];
@@ -475,25 +466,7 @@ impl Books {
         let dir = &opts.out_dir;
         let (diagnostics, series) = if rank == 0 {
             let csv = start.csv(&dir.join("diagnostics.csv"), &HEADER, BOOKS_CSV)?;
-            let pvd = match (opts.write_vtk, start) {
-                (false, _) => None,
-                (true, Start::Fresh) => Some(PvdSeries::new(dir, "particles")?),
-                (true, Start::Resume(s)) => {
-                    let times = s.reals(BOOKS_PVD_TIMES).map_err(state_error)?;
-                    let names = s.text(BOOKS_PVD_FILES).map_err(state_error)?;
-                    let names: Vec<&str> =
-                        if names.is_empty() { Vec::new() } else { names.split('\n').collect() };
-                    if names.len() != times.len() {
-                        return Err(CaseError::invalid(
-                            BOOKS_PVD_FILES,
-                            format!("{} files", names.len()),
-                            format!("one file per time ({})", times.len()),
-                        ));
-                    }
-                    let entries = times.iter().zip(names).map(|(&t, n)| (t, n.to_string())).collect();
-                    Some(PvdSeries::resume(dir, "particles", entries)?)
-                }
-            };
+            let pvd = opts.write_vtk.then(|| particle_series(dir, start, BOOKS_PVD)).transpose()?;
             (Some(csv), pvd)
         } else {
             (None, None)
@@ -516,9 +489,7 @@ impl Books {
             s.put_count(BOOKS_CSV, csv.flushed_len()?);
         }
         if let Some(series) = &self.series {
-            let e = series.entries();
-            s.put_reals(BOOKS_PVD_TIMES, &e.iter().map(|(t, _)| *t).collect::<Vec<_>>());
-            s.put_text(BOOKS_PVD_FILES, &e.iter().map(|(_, n)| n.as_str()).collect::<Vec<_>>().join("\n"));
+            save_particle_series(series, BOOKS_PVD, s);
         }
         Ok(())
     }

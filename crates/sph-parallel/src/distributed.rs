@@ -154,8 +154,8 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
                 "parallel.rank",
                 format!(
                     "holds rank {} of {} ranks; this is rank {rank} of {size} (a distributed run resumes on \
-                     the number of ranks that wrote its checkpoints, each from its own file)",
-                    saved[0], saved[1]
+                     the number of ranks that wrote its checkpoints, each from its own file: mpirun -n {})",
+                    saved[0], saved[1], saved[1]
                 ),
             ));
         }

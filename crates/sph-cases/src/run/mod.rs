@@ -20,6 +20,7 @@ pub use checkpoint::{
 };
 pub use observer::{state_error, Ending, Findings, Observer, RunState, Start};
 pub use outputs::gauge_level;
+pub(crate) use outputs::{particle_series, save_particle_series};
 pub use wave_train::{wave_field, wave_report};
 
 use crate::build::{self, BuildInfo};

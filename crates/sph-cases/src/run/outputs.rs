@@ -20,26 +20,34 @@ pub(super) struct Snapshots {
 
 impl Snapshots {
     pub(super) fn create(case: &Case, dir: &Path, start: Start) -> Result<Self, CaseError> {
-        let (pvd, written) = match start {
-            Start::Fresh => (PvdSeries::new(dir, "particles")?, 0),
-            Start::Resume(s) => {
-                let key = state_key(SNAPSHOTS);
-                let times = s.reals(&format!("{key}.times")).map_err(state_error)?;
-                let names = s.text(&format!("{key}.files")).map_err(state_error)?;
-                let names: Vec<&str> =
-                    if names.is_empty() { Vec::new() } else { names.split('\n').collect() };
-                if names.len() != times.len() {
-                    return Err(state_error(sph_core::CoreError::State {
-                        key: format!("{key}.files"),
-                        problem: format!("names {} files for {} times", names.len(), times.len()),
-                    }));
-                }
-                let entries = times.iter().zip(names).map(|(&t, n)| (t, n.to_string())).collect();
-                (PvdSeries::resume(dir, "particles", entries)?, times.len())
-            }
-        };
+        let pvd = particle_series(dir, start, &state_key(SNAPSHOTS))?;
+        let written = pvd.entries().len();
         Ok(Self { dir: dir.to_path_buf(), pvd, written, interval: case.output_interval })
     }
+}
+
+/// `particles.pvd` in `dir`: new, or for a resumed run the entries saved under `key`
+/// ([`save_particle_series`]).
+pub(crate) fn particle_series(dir: &Path, start: Start, key: &str) -> Result<PvdSeries, CaseError> {
+    let Start::Resume(s) = start else { return Ok(PvdSeries::new(dir, "particles")?) };
+    let times = s.reals(&format!("{key}.times")).map_err(state_error)?;
+    let names = s.text(&format!("{key}.files")).map_err(state_error)?;
+    let names: Vec<&str> = if names.is_empty() { Vec::new() } else { names.split('\n').collect() };
+    if names.len() != times.len() {
+        return Err(state_error(sph_core::CoreError::State {
+            key: format!("{key}.files"),
+            problem: format!("names {} files for {} times", names.len(), times.len()),
+        }));
+    }
+    let entries = times.iter().zip(names).map(|(&t, n)| (t, n.to_string())).collect();
+    Ok(PvdSeries::resume(dir, "particles", entries)?)
+}
+
+/// Writes the entries of a snapshot series under `key`, for [`particle_series`].
+pub(crate) fn save_particle_series(pvd: &PvdSeries, key: &str, s: &mut State) {
+    let e = pvd.entries();
+    s.put_reals(format!("{key}.times"), &e.iter().map(|(t, _)| *t).collect::<Vec<_>>());
+    s.put_text(format!("{key}.files"), &e.iter().map(|(_, n)| n.as_str()).collect::<Vec<_>>().join("\n"));
 }
 
 const SNAPSHOTS: &str = "snapshots";
@@ -51,9 +59,7 @@ impl<const D: usize> Observer<D> for Snapshots {
 
     /// The series so far; the .vtu files are complete when written (renamed into place).
     fn save_state(&mut self, key: &str, s: &mut State) -> Result<(), CaseError> {
-        let e = self.pvd.entries();
-        s.put_reals(format!("{key}.times"), &e.iter().map(|(t, _)| *t).collect::<Vec<_>>());
-        s.put_text(format!("{key}.files"), &e.iter().map(|(_, n)| n.as_str()).collect::<Vec<_>>().join("\n"));
+        save_particle_series(&self.pvd, key, s);
         Ok(())
     }
 
