@@ -300,7 +300,7 @@ fn a_towing_tank_with_a_refined_ring_accounts_for_every_particle() {
 /// blocked) and no other; the column's walls are at the band's spacing (h, and the first layer
 /// half a spacing behind every wetted face); the ledger accounts for every particle and the
 /// mass; no fluid particle enters the column. Not checked, because it is not met: the water
-/// at rest. The peak speed, printed, is 0.09 m/s at 0.1 s (12% of sqrt(gH)) against 0.005 m/s
+/// at rest. The peak speed, printed, is 0.038 m/s at 0.1 s (5% of sqrt(gH)) against 0.005 m/s
 /// uniform: the 3D split is not yet gentle enough (docs/refinement.md).
 #[test]
 fn a_band_around_a_3d_box_refines_the_water_beside_it() {

@@ -166,15 +166,20 @@ impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
         }
         let mut split = vec![false; particles.len()];
         for &i in &parents {
-            let (x, v, m, rho, p, h) = (
+            let (x, v, m, rho, p) = (
                 particles.positions()[i],
                 particles.velocities()[i],
                 particles.masses()[i],
                 particles.densities()[i],
                 particles.pressures()[i],
-                particles.smoothing_lengths()[i],
             );
             let l = particles.scalar(lv)[i] as u8 + 1;
+            // The stencil is laid at the parent level's nominal h, not at the parent's own h:
+            // beside a finer region smooth_h has drawn that down (to 0.74 of nominal at the
+            // hydrofoil's bands), and daughters laid at it crowd into part of the parent's
+            // cell, closer to each other than their spacing. smooth_h sets their h after the
+            // pass.
+            let h = self.nominal_h(l - 1);
             let daughters = self.params.stencil.daughters::<D>(&x, h);
             if daughters.iter().any(|(xd, _)| self.near_wall(xd, l)) {
                 ledger.blocked += 1;
@@ -385,9 +390,10 @@ impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
 
 impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
     /// Sets the smoothing length of every fluid particle to the kernel average, over the
-    /// fluid within the level-0 support, of its neighbours' nominal h (that of their level):
-    /// h then ramps over about two level-0 smoothing lengths on each side of a level
-    /// interface instead of jumping by the level ratio. At a jump the symmetric pressure term
+    /// fluid and walls within a support of SMOOTHING_WIDTH times the h of the level below its
+    /// own, of their nominal h (that of their level; a wall's own): h then ramps over about
+    /// two smoothing lengths of the coarse side of a level interface instead of jumping by
+    /// the level ratio. At a jump the symmetric pressure term
     /// is not consistent (the sums of grad W over neighbours of two smoothing lengths differ,
     /// and times the pressure push the levels apart); for a smooth h that error is of second
     /// order. Does nothing while all fluid is of one level (then every h is the nominal).
@@ -423,13 +429,22 @@ impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
         let h0 = self.params.h * SMOOTHING_WIDTH;
         let mut cells = CellList::new();
         cells.update(&x, K::SUPPORT * h0).map_err(|e| RefineError::Particles(e.to_string()))?;
-        let w0 = self.kernel.value(0.0, h0);
+        // The width of the average is set by the next coarser level than the particle's own
+        // (level 0's for level 0): each interface then ramps over about two smoothing lengths
+        // of its coarse side. One width for all (level 0's) spreads a narrow band of level 2
+        // so far that its h stayed 1.6-1.9 times nominal (the hydrofoil's 2.5 cm band).
+        let widths: Vec<Real> = sources
+            .iter()
+            .map(|&i| self.nominal_h((levels[i] as u8).saturating_sub(1)) * SMOOTHING_WIDTH)
+            .collect();
         let smoothed: Vec<Real> = (0..sources.len())
             .filter(|&a| is_fluid[a])
             .map(|a| {
+                let width = widths[a];
+                let w0 = self.kernel.value(0.0, width);
                 let (mut num, mut den) = (vol[a] * w0 * target[a], vol[a] * w0);
                 cells.for_each_neighbour(&x, a, |b, _, r2| {
-                    let w = vol[b] * self.kernel.value(r2.sqrt(), h0);
+                    let w = vol[b] * self.kernel.value(r2.sqrt(), width);
                     num += w * target[b];
                     den += w;
                 });
@@ -616,6 +631,75 @@ mod tests {
         // Lopsided: the first member 1.05 dp from the group's centre (all within its support).
         let lopsided = [[0.5, 0.5], [0.514, 0.5], [0.514, 0.502], [0.514, 0.498]];
         assert_eq!(merge(&lopsided, None), (0, 1));
+    }
+
+    /// The daughters tile the parent's cell (square: offsets of a quarter of its spacing on
+    /// each axis) whatever the parent's own h: smooth_h draws a coarse particle's h down
+    /// beside a finer region, and a stencil laid at that h crowded the daughters together
+    /// (at the hydrofoil's bands to 0.77 of their spacing, and fluid went through the foil).
+    #[test]
+    fn daughters_tile_the_parents_cell_whatever_its_smoothed_h() {
+        let region = BoxRegion { min: Vector::<2>::new(0.0, 0.0), max: Vector::<2>::new(1.0, 1.0), level: 2 };
+        for (level, dp) in [(0.0, 0.01), (1.0, 0.005)] {
+            let mut p = ParticleSet::<2>::new();
+            let lv = p.add_scalar_field(LEVEL).unwrap();
+            let parent = Vector::<2>::new(0.5, 0.5);
+            // h at 0.7 of the level's nominal, as beside a finer region.
+            p.push(fluid(parent, Vector::<2>::zeros(), 1000.0 * dp * dp, 0.7 * 1.5 * dp));
+            p.scalar_mut(lv)[0] = level;
+            let mut r = scheme(Pattern::Square, region.clone(), false);
+            r.level = Some(lv);
+            let ledger = r.split_pass(&mut p).unwrap();
+            assert_eq!((ledger.splits, p.len()), (1, 4));
+            for x in p.positions() {
+                let d = x - parent;
+                // The level stencil's eps is the optimiser's, the tiling to about 1e-4.
+                let off = |c: Real| (c.abs() - dp / 4.0).abs() < 1e-3 * dp / 4.0;
+                assert!(off(d[0]) && off(d[1]), "{d:?}");
+            }
+            assert!(p.smoothing_lengths().iter().all(|&h| (h - 1.5 * dp / 2.0).abs() < 1e-12));
+        }
+    }
+
+    /// Three levels in strips along x (0 | 1 | 2, each at its own lattice): the ramp of h at
+    /// the 1|2 interface is as wide as level 1's h sets it, not level 0's. A level-2 particle
+    /// further from the interface than the average's reach at level 1 (2 x 3 h_1 = 0.045 m)
+    /// has exactly level 2's nominal h; one beside the interface lies between the two levels'.
+    #[test]
+    fn the_ramp_of_h_at_an_interface_is_set_by_its_coarse_side() {
+        let mut p = ParticleSet::<2>::new();
+        let lv = p.add_scalar_field(LEVEL).unwrap();
+        let strips = [(0.0, 0.0, 0.1, 0.01), (1.0, 0.1, 0.2, 0.005), (2.0, 0.2, 0.3, 0.0025)];
+        for (level, x0, x1, s) in strips {
+            let (nx, ny) = (((x1 - x0) / s + 0.5) as usize, (0.12 / s + 0.5) as usize);
+            for a in 0..nx {
+                for b in 0..ny {
+                    let x = Vector::<2>::new(x0 + (a as Real + 0.5) * s, (b as Real + 0.5) * s);
+                    p.push(fluid(x, Vector::<2>::zeros(), 1000.0 * s * s, 1.5 * s));
+                    let last = p.len() - 1;
+                    p.scalar_mut(lv)[last] = level;
+                }
+            }
+        }
+        let nowhere =
+            BoxRegion { min: Vector::<2>::new(5.0, 5.0), max: Vector::<2>::new(6.0, 6.0), level: 2 };
+        let mut r = scheme(Pattern::Square, nowhere, false);
+        r.level = Some(lv);
+        r.smooth_h(&mut p).unwrap();
+        let (x, h) = (p.positions(), p.smoothing_lengths());
+        let at = |px: Real| {
+            (0..p.len())
+                .min_by(|&a, &b| {
+                    let d = |i: usize| (x[i] - Vector::<2>::new(px, 0.06)).norm();
+                    d(a).total_cmp(&d(b))
+                })
+                .unwrap()
+        };
+        let (h1, h2) = (0.0075, 0.00375);
+        let deep = at(0.25);
+        assert!((h[deep] - h2).abs() < 1e-12 * h2, "h = {} deep in level 2", h[deep]);
+        let edge = at(0.201);
+        assert!(h[edge] > 1.05 * h2 && h[edge] < h1, "h = {} at the interface", h[edge]);
     }
 
     #[test]
