@@ -3,6 +3,7 @@
 
 use crate::region::{target_level, Region};
 use crate::{Ledger, RefineError, Stencil, LEVEL};
+use rayon::prelude::*;
 use sph_core::{FieldHandle, NewParticle, ParticleKind, ParticleSet, Real, Vector};
 use sph_kernels::Kernel;
 use sph_neighbours::{CellList, NeighbourSearch};
@@ -426,31 +427,43 @@ impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
             sources.iter().map(|&i| particles.masses()[i] / particles.densities()[i]).collect();
         let is_fluid: Vec<bool> =
             sources.iter().map(|&i| particles.kinds()[i] == ParticleKind::Fluid).collect();
-        let h0 = self.params.h * SMOOTHING_WIDTH;
-        let mut cells = CellList::new();
-        cells.update(&x, K::SUPPORT * h0).map_err(|e| RefineError::Particles(e.to_string()))?;
         // The width of the average is set by the next coarser level than the particle's own
         // (level 0's for level 0): each interface then ramps over about two smoothing lengths
         // of its coarse side. One width for all (level 0's) spreads a narrow band of level 2
-        // so far that its h stayed 1.6-1.9 times nominal (the hydrofoil's 2.5 cm band).
-        let widths: Vec<Real> = sources
-            .iter()
-            .map(|&i| self.nominal_h((levels[i] as u8).saturating_sub(1)) * SMOOTHING_WIDTH)
-            .collect();
-        let smoothed: Vec<Real> = (0..sources.len())
-            .filter(|&a| is_fluid[a])
-            .map(|a| {
-                let width = widths[a];
-                let w0 = self.kernel.value(0.0, width);
-                let (mut num, mut den) = (vol[a] * w0 * target[a], vol[a] * w0);
-                cells.for_each_neighbour(&x, a, |b, _, r2| {
-                    let w = vol[b] * self.kernel.value(r2.sqrt(), width);
-                    num += w * target[b];
-                    den += w;
-                });
-                num / den
-            })
-            .collect();
+        // so far that its h stayed 1.6-1.9 times nominal (the hydrofoil's 2.5 cm band). Each
+        // width has its own cell list, so a fine particle scans only its own reach; the
+        // particles are averaged in parallel, each sum in the cell list's fixed order (the
+        // same for any thread count).
+        let width_level = |a: usize| (levels[sources[a]] as u8).saturating_sub(1);
+        let mut smoothed = vec![0.0; sources.len()];
+        for wl in lo.saturating_sub(1)..hi {
+            let members: Vec<usize> =
+                (0..sources.len()).filter(|&a| is_fluid[a] && width_level(a) == wl).collect();
+            if members.is_empty() {
+                continue;
+            }
+            let width = self.nominal_h(wl) * SMOOTHING_WIDTH;
+            let mut cells = CellList::new();
+            cells.update(&x, K::SUPPORT * width).map_err(|e| RefineError::Particles(e.to_string()))?;
+            let w0 = self.kernel.value(0.0, width);
+            let kernel = self.kernel;
+            let values: Vec<Real> = members
+                .par_iter()
+                .map(|&a| {
+                    let (mut num, mut den) = (vol[a] * w0 * target[a], vol[a] * w0);
+                    cells.for_each_neighbour(&x, a, |b, _, r2| {
+                        let w = vol[b] * kernel.value(r2.sqrt(), width);
+                        num += w * target[b];
+                        den += w;
+                    });
+                    num / den
+                })
+                .collect();
+            for (&a, v) in members.iter().zip(values) {
+                smoothed[a] = v;
+            }
+        }
+        let smoothed: Vec<Real> = (0..sources.len()).filter(|&a| is_fluid[a]).map(|a| smoothed[a]).collect();
         let hs = particles.fields_mut().smoothing_length;
         for (k, &i) in fluid.iter().enumerate() {
             hs[i] = smoothed[k];
