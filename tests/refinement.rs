@@ -414,6 +414,74 @@ fn a_band_around_a_3d_box_refines_the_water_beside_it() {
 /// C_d over t = 2-3 s within 2% (the bound). About 15 min alone on 2 cores (the
 /// uniform run at D / dp = 12 is 72,000 particles): `cargo test --release -p sph-cases --test
 /// refinement -- --ignored --nocapture`. Recorded in docs/refinement.md.
+/// cases/duncan_hydrofoil_refined_2d.ron (two bands around the foil: level 1 within 6 cm,
+/// level 2 within 2.5 cm; c/dp = 20.5, 41 and 82) through the first 0.06 s of its impulsive
+/// start, where the flow past the foil and the splits at both bands' edges begin. After every
+/// step no fluid particle is a quarter of the foil's wall spacing inside it; every 0.01 s the particle count and the fluid
+/// mass are those of the start, the inlet and outlet books and the refinement ledger. Before
+/// the split was laid at the parent level's nominal h, daughters crowded in the ramp of h
+/// went through the foil's upper side from t = 0.02 s, and the run stopped at 0.057 s
+/// (density 792 kg/m^3 inside the foil).
+#[test]
+fn the_refined_hydrofoil_keeps_its_water_out_of_the_foil_through_the_start() {
+    let case = common::case_with("duncan_hydrofoil_refined_2d.ron", &[("validation", "None")]);
+    let shapes = case.body_shapes().expect("body shapes");
+    let (lo, hi) = shapes[0].bounds();
+    let (mut solver, _) = build::solver::<2>(&case).unwrap();
+    let moving = |p: &ParticleSet<2>| {
+        let fluid_mass: Real =
+            (0..p.len()).filter(|&i| p.kinds()[i] == ParticleKind::Fluid).map(|i| p.masses()[i]).sum();
+        let count = (0..p.len()).filter(|&i| p.kinds()[i] != ParticleKind::Boundary).count() as i64;
+        (count, fluid_mass)
+    };
+    let (n_built, m0) = moving(solver.particles());
+    let n0 = n_built - solver.refined().net();
+    assert!(solver.refined().splits > 0, "nothing split at the start");
+    // The foil's walls are at the finest band's spacing s, their first layer s/2 inside the
+    // surface. Fluid may graze the outline where the trailing edge is thinner than a layer
+    // (microns, found); it must not get halfway to the first layer.
+    let s = case.dp / 4.0;
+    let mut deepest: Real = 0.0;
+    let mut next = 0.01;
+    while solver.time() < 0.06 {
+        if let Err(e) = solver.step() {
+            panic!("stopped at t = {:.4} s: {e}", solver.time());
+        }
+        let p = solver.particles();
+        for (x, k) in p.positions().iter().zip(p.kinds()) {
+            let near = (0..2).all(|a| x[a] > lo[a] && x[a] < hi[a]);
+            if *k == ParticleKind::Fluid && near {
+                let d = shapes[0].signed_distance(x);
+                deepest = deepest.max(-d);
+                assert!(
+                    d > -0.25 * s,
+                    "t = {:.4} s: fluid at {x:?}, {:.2e} m inside the foil",
+                    solver.time(),
+                    -d
+                );
+            }
+        }
+        if solver.time() < next {
+            continue;
+        }
+        next += 0.01;
+        let (e, r) = (solver.exchanged(), solver.refined());
+        let (n, m) = moving(p);
+        assert_eq!(n, n0 + e.created as i64 - e.removed as i64 + r.net(), "t = {}", solver.time());
+        let expected = m0 + e.mass_in - e.mass_out + (r.mass_created - r.mass_removed);
+        assert!(
+            (m / expected - 1.0).abs() < 1e-12,
+            "t = {}: fluid mass {m} vs books {expected}",
+            solver.time()
+        );
+    }
+    println!(
+        "refined hydrofoil to {:.3} s: {:?}; deepest fluid inside the foil {deepest:.2e} m",
+        solver.time(),
+        solver.refined()
+    );
+}
+
 #[test]
 #[ignore]
 fn the_cylinder_with_a_refined_ring_has_the_drag_of_the_fine_run() {
