@@ -409,19 +409,16 @@ fn a_band_around_a_3d_box_refines_the_water_beside_it() {
     assert_eq!(inside, 0, "fluid particle-steps inside the column");
 }
 
-/// The Re = 20 cylinder at D / dp = 6 with a ring of level 1 (D / dp = 12 within 1 D of the
-/// cylinder, the walls at the ring's spacing) against the uniform run at the ring's spacing:
-/// C_d over t = 2-3 s within 2% (the bound). About 15 min alone on 2 cores (the
-/// uniform run at D / dp = 12 is 72,000 particles): `cargo test --release -p sph-cases --test
-/// refinement -- --ignored --nocapture`. Recorded in docs/refinement.md.
 /// cases/duncan_hydrofoil_refined_2d.ron (two bands around the foil: level 1 within 6 cm,
 /// level 2 within 2.5 cm; c/dp = 20.5, 41 and 82) through the first 0.06 s of its impulsive
 /// start, where the flow past the foil and the splits at both bands' edges begin. After every
-/// step no fluid particle is a quarter of the foil's wall spacing inside it; every 0.01 s the particle count and the fluid
-/// mass are those of the start, the inlet and outlet books and the refinement ledger. Before
-/// the split was laid at the parent level's nominal h, daughters crowded in the ramp of h
-/// went through the foil's upper side from t = 0.02 s, and the run stopped at 0.057 s
-/// (density 792 kg/m^3 inside the foil).
+/// step no fluid particle is a quarter of the foil's wall spacing inside it; every 0.01 s the
+/// particle count and the fluid mass are those of the start, the inlet and outlet books and
+/// the refinement ledger. Before the split was laid at the parent level's nominal h (and the
+/// ramp of h narrowed at the 1|2 interface, the same commit), daughters crowded in the ramp
+/// of h went through the foil's upper side from t = 0.02 s, and the run stopped at 0.057 s
+/// (density 792 kg/m^3 inside the foil). About 60 s on 2 cores (20,600 particles, 1,900
+/// steps).
 #[test]
 fn the_refined_hydrofoil_keeps_its_water_out_of_the_foil_through_the_start() {
     let case = common::case_with("duncan_hydrofoil_refined_2d.ron", &[("validation", "None")]);
@@ -482,6 +479,11 @@ fn the_refined_hydrofoil_keeps_its_water_out_of_the_foil_through_the_start() {
     );
 }
 
+/// The Re = 20 cylinder at D / dp = 6 with a ring of level 1 (D / dp = 12 within 1 D of the
+/// cylinder, the walls at the ring's spacing) against the uniform run at the ring's spacing:
+/// C_d over t = 2-3 s within 2% (the bound). About 15 min alone on 2 cores (the
+/// uniform run at D / dp = 12 is 72,000 particles): `cargo test --release -p sph-cases --test
+/// refinement -- --ignored --nocapture`. Recorded in docs/refinement.md.
 #[test]
 #[ignore]
 fn the_cylinder_with_a_refined_ring_has_the_drag_of_the_fine_run() {

@@ -8,7 +8,8 @@ use sph_core::{FieldHandle, NewParticle, ParticleKind, ParticleSet, Real, Vector
 use sph_kernels::Kernel;
 use sph_neighbours::{CellList, NeighbourSearch};
 
-/// The width of the kernel that smooths the h field, in level-0 smoothing lengths.
+/// The width of the kernel that smooths the h field, in nominal smoothing lengths of the
+/// level below the particle's own (level 0's for level 0).
 const SMOOTHING_WIDTH: Real = 3.0;
 
 /// What the solver asks of a refinement scheme after each step.
@@ -428,8 +429,10 @@ impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
         let is_fluid: Vec<bool> =
             sources.iter().map(|&i| particles.kinds()[i] == ParticleKind::Fluid).collect();
         // The width of the average is set by the next coarser level than the particle's own
-        // (level 0's for level 0): each interface then ramps over about two smoothing lengths
-        // of its coarse side. One width for all (level 0's) spreads a narrow band of level 2
+        // (level 0's for level 0): on the fine side of an interface h ramps over about two
+        // smoothing lengths of the coarse side; on its coarse side over those of the level
+        // below that (at a 1|2 interface level 1's h ramps over level 0's width, and a level-1
+        // band narrower than that stays below its nominal h). One width for all (level 0's) spreads a narrow band of level 2
         // so far that its h stayed 1.6-1.9 times nominal (the hydrofoil's 2.5 cm band). Each
         // width has its own cell list, so a fine particle scans only its own reach; the
         // particles are averaged in parallel, each sum in the cell list's fixed order (the
@@ -443,15 +446,37 @@ impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
                 continue;
             }
             let width = self.nominal_h(wl) * SMOOTHING_WIDTH;
+            let radius = K::SUPPORT * width;
+            // Level 0's width takes every source into its list (as before the widths were
+            // split); a finer width only the sources within its reach of its members' bounds,
+            // so its cell list stays as small as its region however fine the level.
+            let local: Vec<usize> = if wl == 0 {
+                (0..sources.len()).collect()
+            } else {
+                let (mut lo, mut hi) = (x[members[0]], x[members[0]]);
+                for &a in &members {
+                    lo = lo.inf(&x[a]);
+                    hi = hi.sup(&x[a]);
+                }
+                (0..sources.len())
+                    .filter(|&b| (0..D).all(|k| x[b][k] > lo[k] - radius && x[b][k] < hi[k] + radius))
+                    .collect()
+            };
+            let mut slot = vec![usize::MAX; sources.len()];
+            for (k, &b) in local.iter().enumerate() {
+                slot[b] = k;
+            }
+            let xl: Vec<Vector<D>> = local.iter().map(|&b| x[b]).collect();
             let mut cells = CellList::new();
-            cells.update(&x, K::SUPPORT * width).map_err(|e| RefineError::Particles(e.to_string()))?;
+            cells.update(&xl, radius).map_err(|e| RefineError::Particles(e.to_string()))?;
             let w0 = self.kernel.value(0.0, width);
             let kernel = self.kernel;
             let values: Vec<Real> = members
                 .par_iter()
                 .map(|&a| {
                     let (mut num, mut den) = (vol[a] * w0 * target[a], vol[a] * w0);
-                    cells.for_each_neighbour(&x, a, |b, _, r2| {
+                    cells.for_each_neighbour(&xl, slot[a], |lb, _, r2| {
+                        let b = local[lb];
                         let w = vol[b] * kernel.value(r2.sqrt(), width);
                         num += w * target[b];
                         den += w;
