@@ -97,3 +97,29 @@ fn towing_tank_outputs_have_their_columns() {
     run_file_with(&path, &sets, &opts).unwrap();
     assert!(!opts.out_dir.join("forces.csv").exists());
 }
+
+/// In 3D the coefficients are over an area: a hull's over its wetted surface below the
+/// design waterline (C_T = R / (rho0 U^2 S / 2)), S = 0.14879 L^2 for the Wigley proportions
+/// (checked against the hull's triangulation in sph-geometry), and the case's hull is a half
+/// hull on the symmetry plane, so its loads and its S are halves.
+#[test]
+fn a_hulls_coefficients_are_over_its_wetted_surface() {
+    use sph_cases::run::run_file_with;
+    let path = common::root().join("cases/wigley_fn025_3d.ron");
+    let mut opts = common::options("smoke-wigley-coefficients");
+    opts.max_steps = Some(3);
+    let sets = vec![
+        ("force_coefficients".to_string(), "Some(ForceCoefficients(speed: 1.238))".to_string()),
+        ("diagnostics_interval".to_string(), "1e-5".to_string()),
+    ];
+    run_file_with(&path, &sets, &opts).unwrap();
+    let forces = sph_io::CsvTable::read(&opts.out_dir.join("forces.csv")).unwrap();
+    assert_eq!(forces.header[14..], ["cd", "cl"].map(String::from));
+    let half_s = 0.5 * 0.14879 * 2.5 * 2.5;
+    let scale = 2.0 / (1000.0 * 1.238 * 1.238 * half_s);
+    assert!(!forces.rows.is_empty());
+    for r in &forces.rows {
+        assert!((r[14] - scale * r[2]).abs() <= 1e-4 * (scale * r[2]).abs(), "cd {} for fx {}", r[14], r[2]);
+        assert!((r[15] - scale * r[4]).abs() <= 1e-4 * (scale * r[4]).abs(), "cl {} for fz {}", r[15], r[4]);
+    }
+}

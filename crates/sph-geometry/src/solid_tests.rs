@@ -216,3 +216,36 @@ fn the_triangulated_wigley_hull_is_the_analytic_one() {
     let open = &triangles[..triangles.len() - 10];
     assert!(MeshSolid::new(&vertices, open, "open").is_err());
 }
+
+/// The wetted surface by its own quadrature against two independent figures:
+/// - the area of the hull's triangulation below the waterline (`Wigley::triangulate`, whose
+///   flat triangles fall short of the curved sheet by the square of the grid's sag: 1.3e-5
+///   here, found): within 1e-4. The slopes add 16% to the flat sides' 2 L T, so a slope 5% wrong
+///   moves S by about 1.6%;
+/// - a thin hull (B = L/1000), where S = 2 L T + (32/45) B^2 T / L + (8/45) B^2 L / T to
+///   fourth order in B (the expansion of sqrt(1 + Y_u^2 + Y_w^2)): within 1e-8, when the B^2
+///   terms are 2.3e-5 of S, so a 5% error in either is 50 times the bound.
+#[test]
+fn the_wigley_wetted_surface_matches_its_triangulation_and_the_thin_hull_expansion() {
+    let hull = wigley();
+    let s = hull.wetted_surface();
+    let (vertices, triangles) = hull.triangulate(400, 100);
+    let waterline = 0.6 + 1e-12;
+    let area: f64 = triangles
+        .iter()
+        .map(|t| t.map(|k| Vector::<3>::from(vertices[k as usize])))
+        .filter(|p| p.iter().all(|v| v[2] <= waterline))
+        .map(|p| 0.5 * (p[1] - p[0]).cross(&(p[2] - p[0])).norm())
+        .sum();
+    println!("S = {s:.7} m^2, triangulation {area:.7} m^2 ({:+.2e})", area / s - 1.0);
+    assert!((s / area - 1.0).abs() < 1e-4, "S = {s} m^2, triangulation {area} m^2");
+    assert!((s / 2.5f64.powi(2) - 0.14879).abs() < 5e-6, "S / L^2 = {}", s / 6.25);
+    let (l, b, t) = (2.5, 0.0025, 0.15625);
+    let thin = Wigley::new(l, b, t, 0.1, Vector::<3>::new(3.0, 0.0, 0.6)).unwrap();
+    let expansion = 2.0 * l * t + 32.0 / 45.0 * b * b * t / l + 8.0 / 45.0 * b * b * l / t;
+    assert!(
+        (thin.wetted_surface() / expansion - 1.0).abs() < 1e-8,
+        "{} vs {expansion}",
+        thin.wetted_surface()
+    );
+}

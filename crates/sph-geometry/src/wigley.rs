@@ -204,6 +204,26 @@ impl Wigley {
         4.0 / 9.0 * self.length * self.beam * self.draft
     }
 
+    /// The wetted surface below the design waterline, both sides, m^2:
+    /// S = 2 int int sqrt(1 + Y_u^2 + Y_w^2) dw du over -L/2 <= u <= L/2, -T <= w <= 0, by the
+    /// midpoint rule on 1000 x 500 cells (the integrand is smooth; against 4000 x 2000 cells the
+    /// rule's error is 1.1e-7 relative). For L : B : T = 1 : 0.1 : 0.0625 it is 0.14879 L^2. The reference area
+    /// of the resistance coefficient C_T = R / (rho U^2 S / 2).
+    pub fn wetted_surface(&self) -> Real {
+        let (nu, nw) = (1000usize, 500usize);
+        let (du, dw) = (self.length / nu as Real, self.draft / nw as Real);
+        let mut sum = 0.0;
+        for a in 0..nu {
+            let u = -0.5 * self.length + (a as Real + 0.5) * du;
+            for b in 0..nw {
+                let w = -(b as Real + 0.5) * dw;
+                let d = self.derivatives(u, w);
+                sum += (1.0 + d[1] * d[1] + d[2] * d[2]).sqrt();
+            }
+        }
+        2.0 * sum * du * dw
+    }
+
     /// Length, beam and draft, m.
     pub fn dimensions(&self) -> (Real, Real, Real) {
         (self.length, self.beam, self.draft)

@@ -4,7 +4,7 @@
 //! refused. Units are SI (m, s, kg, Pa). Vectors have one component per dimension.
 
 use serde::{Deserialize, Serialize};
-use sph_core::Real;
+use sph_core::{Real, Vector};
 use sph_geometry::{Circle, Cuboid, GeometryError, MeshSolid, Naca4, Shape2, Shape3, Sphere, Wigley};
 use sph_kernels::{CubicSpline, Kernel, QuinticSpline, WendlandC2};
 
@@ -579,6 +579,30 @@ impl BodyConfig {
             BodyConfig::Stl { .. } => self.solid().map_or(0.0, |s| {
                 let (lo, hi) = s.bounds();
                 hi[0] - lo[0]
+            }),
+        }
+    }
+
+    /// The reference area of a 3D body's force coefficients, m^2: the wetted surface below
+    /// the design waterline of a Wigley hull (C_T = R / (rho0 U^2 S / 2), the naval
+    /// convention), half of it for a half hull whose centre plane is the side wall y =
+    /// `side_wall` (its loads are the half hull's too); the frontal area, the projection on
+    /// the y-z plane, of a sphere (pi R^2), a box and an STL body (its bounds'). None for a 2D
+    /// body, whose coefficients take `reference_length`.
+    pub fn reference_area(&self, side_wall: Real, dp: Real) -> Option<Real> {
+        let frontal = |lo: &[Real], hi: &[Real]| (hi[1] - lo[1]) * (hi[2] - lo[2]);
+        match self {
+            BodyConfig::Cylinder { .. } | BodyConfig::Naca { .. } => None,
+            BodyConfig::Box { min, max } => (min.len() == 3).then(|| frontal(min, max)),
+            BodyConfig::Sphere { radius, .. } => Some(std::f64::consts::PI * radius * radius),
+            BodyConfig::Wigley { length, beam, draft, midship, .. } => {
+                let s = Wigley::new(*length, *beam, *draft, 0.0, Vector::<3>::zeros()).ok()?.wetted_surface();
+                let half = midship.get(1).is_some_and(|y| (y - side_wall).abs() <= 1e-9 * dp);
+                Some(if half { 0.5 * s } else { s })
+            }
+            BodyConfig::Stl { .. } => self.solid().ok().map(|s| {
+                let (lo, hi) = s.bounds();
+                frontal(lo.as_slice(), hi.as_slice())
             }),
         }
     }

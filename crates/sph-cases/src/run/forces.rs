@@ -54,12 +54,18 @@ impl<const D: usize> ForceLog<D> {
         } else {
             header.extend(["moment", "fx_pressure", "fy_pressure", "fx_viscous", "fy_viscous"]);
         }
+        // 2D: per metre of span, over the diameter or chord; 3D: over the reference area
+        // (a hull's wetted surface, another body's frontal area).
         let scale = case.force_coefficients.map(|f| {
             header.extend(["cd", "cl"]);
+            let side_wall = case.geometry.tank_min.get(1).copied().unwrap_or(0.0);
             case.geometry
                 .bodies
                 .iter()
-                .map(|b| coefficient_scale(case.rho0, f.speed, b.reference_length()))
+                .map(|b| match (D, b.reference_area(side_wall, case.dp)) {
+                    (3, Some(area)) => 2.0 / (case.rho0 * f.speed * f.speed * area),
+                    _ => coefficient_scale(case.rho0, f.speed, b.reference_length()),
+                })
                 .collect()
         });
         let key = state_key(NAME);
