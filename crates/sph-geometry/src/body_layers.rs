@@ -156,6 +156,23 @@ pub fn body_particle_estimate(shape: &dyn Shape2, dp: Real, layers: usize) -> Op
     }
     // The surface samples at spacing dp count a layer, once the bounding box shows there are
     // not too many to make.
-    let per_layer = if bound < 1e7 { shape.surface_samples(dp).len() as u64 } else { bound as u64 };
-    (layers as u64).checked_mul(per_layer)
+    if bound >= 1e7 {
+        return (layers as u64).checked_mul(bound as u64);
+    }
+    let samples = shape.surface_samples(dp);
+    let per_layer = samples.len() as u64;
+    // Layers cannot hold more than the lattice points inside the outline (its area over dp^2,
+    // by the samples' polygon) and one layer more: a thin body (a foil's twelve layers of a
+    // refined band) is full long before its layers are laid.
+    let n = samples.len();
+    let area = 0.5
+        * (0..n)
+            .map(|k| {
+                let (p, q) = (samples[k].point, samples[(k + 1) % n].point);
+                p.x * q.y - q.x * p.y
+            })
+            .sum::<Real>()
+            .abs();
+    let full = (area / (dp * dp)).ceil() as u64 + per_layer;
+    (layers as u64).checked_mul(per_layer).map(|n| n.min(full))
 }

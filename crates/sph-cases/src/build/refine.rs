@@ -34,7 +34,10 @@ pub fn stencil<const D: usize, K: Kernel<D>>(case: &Case, r: &RefinementConfig, 
 }
 
 /// The regions of a case's refinement. Bands need a 2D body outline.
-fn regions<const D: usize>(case: &Case, r: &RefinementConfig) -> Result<Vec<Box<dyn Region<D>>>, CaseError> {
+pub(crate) fn regions<const D: usize>(
+    case: &Case,
+    r: &RefinementConfig,
+) -> Result<Vec<Box<dyn Region<D>>>, CaseError> {
     let mut out: Vec<Box<dyn Region<D>>> = Vec::new();
     for (k, region) in r.regions.iter().enumerate() {
         match region {

@@ -2,10 +2,11 @@
 //! anything is allocated, so that a dp too small for the machine is a clear error with the
 //! count it would need, not an abort or a wrapped index.
 
-use crate::case::{to_vector, BodyConfig, Case};
+use crate::case::{to_vector, BodyConfig, Case, RegionConfig};
 use crate::CaseError;
 use sph_core::{Real, Vector};
 use sph_geometry::{body_particle_estimate, box_points, solid_particle_bound, tank_wall_count};
+use sph_refine::region::target_level;
 
 /// A lower bound of the memory a particle needs during a run, bytes: its columns and the
 /// integrator's history (2D about 130 B, 3D 160 B), the derivatives and pair factors (70 B,
@@ -95,7 +96,95 @@ pub fn count<const D: usize>(case: &Case) -> Result<ParticleCount, CaseError> {
         let opening = points(&lo, &hi, "an open boundary")?;
         buffers = buffers.saturating_add(opening.saturating_mul(case.open_layers(zone) as u64));
     }
+    let fluid = fluid.checked_add(refined_extra::<D>(case)?).ok_or_else(|| too_many("the refined fluid"))?;
     Ok(ParticleCount { fluid, walls, buffers })
+}
+
+/// The particles a case's refinement adds at the start, over the parents they replace: each
+/// lattice point of the fluid blocks in a region of level L, outside the bodies, becomes N^L
+/// particles (N the pattern's daughters). Only the points within the regions' bounds are
+/// visited. Splits refused beside walls make the build lay out a little fewer.
+fn refined_extra<const D: usize>(case: &Case) -> Result<u64, CaseError> {
+    let Some(r) = &case.refinement else {
+        return Ok(0);
+    };
+    let regions = super::refine::regions::<D>(case, r)?;
+    let daughters = super::refine::pattern(r.pattern).daughters() as u64;
+    let g = &case.geometry;
+    let (mut lo, mut hi) = (Vector::<D>::repeat(Real::INFINITY), Vector::<D>::repeat(Real::NEG_INFINITY));
+    let solids: Vec<Box<dyn sph_geometry::Shape3>> =
+        if D == 3 { g.bodies.iter().filter_map(|b| b.solid().ok()).collect() } else { Vec::new() };
+    let shapes = if D == 2 { case.body_shapes()? } else { Vec::new() };
+    for region in &r.regions {
+        let (a, b) = match region {
+            RegionConfig::Box { min, max, .. } => (to_vector::<D>(min), to_vector::<D>(max)),
+            RegionConfig::Band { body, width, .. } => {
+                let (a, b): (Vec<Real>, Vec<Real>) = match &g.bodies[*body] {
+                    body if body.is_solid() => body.solid().ok().map_or((vec![0.0; D], vec![0.0; D]), |s| {
+                        let (a, b) = s.bounds();
+                        (a.iter().copied().collect(), b.iter().copied().collect())
+                    }),
+                    body => body.shape().ok().map_or((vec![0.0; D], vec![0.0; D]), |s| {
+                        let (a, b) = s.bounds();
+                        (vec![a.x, a.y], vec![b.x, b.y])
+                    }),
+                };
+                let grow =
+                    |v: &[Real], w: Real| Vector::<D>::from_fn(|k, _| v.get(k).copied().unwrap_or(0.0) + w);
+                (grow(&a, -width), grow(&b, *width))
+            }
+        };
+        lo = lo.inf(&a);
+        hi = hi.sup(&b);
+    }
+    let inside_body = |x: &Vector<D>| {
+        let p = |k: usize| x[k.min(D - 1)];
+        shapes.iter().any(|s| s.signed_distance(&Vector::<2>::new(p(0), p(1))) < 0.0)
+            || solids.iter().any(|s| s.signed_distance(&Vector::<3>::new(p(0), p(1), p(2))) < 0.0)
+    };
+    let mut extra: u64 = 0;
+    for block in &g.fluid {
+        let (bmin, bmax) = (to_vector::<D>(&block.min), to_vector::<D>(&block.max));
+        let n: [usize; D] =
+            std::array::from_fn(|k| ((bmax[k] - bmin[k]) / case.dp + 1e-6).floor().max(0.0) as usize);
+        let first: [usize; D] = std::array::from_fn(|k| {
+            ((lo[k] - bmin[k]) / case.dp - 1.0).floor().clamp(0.0, n[k] as Real) as usize
+        });
+        let last: [usize; D] = std::array::from_fn(|k| {
+            ((hi[k] - bmin[k]) / case.dp + 1.0).ceil().clamp(0.0, n[k] as Real) as usize
+        });
+        if (0..D).any(|k| first[k] >= last[k]) {
+            continue;
+        }
+        let mut idx = first;
+        loop {
+            let x = Vector::<D>::from_fn(|k, _| bmin[k] + (idx[k] as Real + 0.5) * case.dp);
+            let level = target_level(&regions, &x);
+            if level > 0 && !inside_body(&x) {
+                let more = daughters.checked_pow(level as u32).map(|m| m - 1);
+                extra = more.and_then(|m| extra.checked_add(m)).ok_or_else(|| {
+                    CaseError::invalid(
+                        "refinement.regions",
+                        level,
+                        "a level whose particle count fits in 64 bits",
+                    )
+                })?;
+            }
+            let mut k = 0;
+            while k < D {
+                idx[k] += 1;
+                if idx[k] < last[k] {
+                    break;
+                }
+                idx[k] = first[k];
+                k += 1;
+            }
+            if k == D {
+                break;
+            }
+        }
+    }
+    Ok(extra)
 }
 
 /// Memory the system can give a new process, bytes (`MemAvailable` of /proc/meminfo); `None`
