@@ -172,6 +172,15 @@ fn poiseuille_with_finer_levels_at_the_walls_stays_within_two_percent() {
     }
 }
 
+/// The particles that move (fluid and buffers: what the books and the ledger count) and the
+/// fluid's mass.
+fn moving(p: &ParticleSet<2>) -> (i64, Real) {
+    let fluid_mass: Real =
+        (0..p.len()).filter(|&i| p.kinds()[i] == ParticleKind::Fluid).map(|i| p.masses()[i]).sum();
+    let count = (0..p.len()).filter(|&i| p.kinds()[i] != ParticleKind::Boundary).count() as i64;
+    (count, fluid_mass)
+}
+
 /// The Re = 20 cylinder of tests/towing_tank.rs (D / dp = 6, the inlet 15 D upstream, the
 /// outlet 10 D downstream) with a ring of level 1 (square pattern, dp/2) within 1 D of the
 /// cylinder, for 0.4 s of flow. Checked:
@@ -201,12 +210,6 @@ fn a_towing_tank_with_a_refined_ring_accounts_for_every_particle() {
     let centre = Vector::<2>::new(1.5, 1.0);
     let distance = |x: &Vector<2>| (x - centre).norm() - radius;
     let (mut solver, _) = build::solver::<2>(&case).unwrap();
-    let moving = |p: &ParticleSet<2>| {
-        let fluid_mass: Real =
-            (0..p.len()).filter(|&i| p.kinds()[i] == ParticleKind::Fluid).map(|i| p.masses()[i]).sum();
-        let count = (0..p.len()).filter(|&i| p.kinds()[i] != ParticleKind::Boundary).count() as i64;
-        (count, fluid_mass)
-    };
     // The walls of the body: h and volume of the ring's spacing, layers as thick as at dp.
     {
         let p = solver.particles();
@@ -425,12 +428,6 @@ fn the_refined_hydrofoil_keeps_its_water_out_of_the_foil_through_the_start() {
     let shapes = case.body_shapes().expect("body shapes");
     let (lo, hi) = shapes[0].bounds();
     let (mut solver, _) = build::solver::<2>(&case).unwrap();
-    let moving = |p: &ParticleSet<2>| {
-        let fluid_mass: Real =
-            (0..p.len()).filter(|&i| p.kinds()[i] == ParticleKind::Fluid).map(|i| p.masses()[i]).sum();
-        let count = (0..p.len()).filter(|&i| p.kinds()[i] != ParticleKind::Boundary).count() as i64;
-        (count, fluid_mass)
-    };
     let (n_built, m0) = moving(solver.particles());
     let n0 = n_built - solver.refined().net();
     assert!(solver.refined().splits > 0, "nothing split at the start");

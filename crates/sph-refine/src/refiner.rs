@@ -488,10 +488,9 @@ impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
                 smoothed[a] = v;
             }
         }
-        let smoothed: Vec<Real> = (0..sources.len()).filter(|&a| is_fluid[a]).map(|a| smoothed[a]).collect();
         let hs = particles.fields_mut().smoothing_length;
-        for (k, &i) in fluid.iter().enumerate() {
-            hs[i] = smoothed[k];
+        for a in (0..sources.len()).filter(|&a| is_fluid[a]) {
+            hs[sources[a]] = smoothed[a];
         }
         Ok(())
     }

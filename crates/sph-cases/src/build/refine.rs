@@ -1,6 +1,6 @@
 //! The refinement of a case: its regions, stencil and pass, for kernel `K`.
 
-use crate::case::{to_vector, Case, PatternName, RefinementConfig, RegionConfig, StencilConfig};
+use crate::case::{to_vector, BodyConfig, Case, PatternName, RefinementConfig, RegionConfig, StencilConfig};
 use crate::CaseError;
 use sph_core::{Real, Vector};
 use sph_kernels::Kernel;
@@ -135,16 +135,7 @@ pub fn body_wall_levels(case: &Case) -> Vec<u8> {
     };
     (0..bodies.len())
         .map(|b| {
-            let bounds = match &bodies[b] {
-                body if body.is_solid() => body.solid().ok().map(|s| {
-                    let (lo, hi) = s.bounds();
-                    (lo.iter().copied().collect(), hi.iter().copied().collect())
-                }),
-                body => body.shape().ok().map(|s| {
-                    let (lo, hi) = s.bounds();
-                    (vec![lo.x, lo.y], vec![hi.x, hi.y])
-                }),
-            };
+            let bounds = body_bounds(&bodies[b]);
             r.regions
                 .iter()
                 .filter(|region| match region {
@@ -160,6 +151,22 @@ pub fn body_wall_levels(case: &Case) -> Vec<u8> {
                 .unwrap_or(0)
         })
         .collect()
+}
+
+/// A body's bounding box (min, max), m: a 3D solid's or a 2D outline's; None where the body
+/// cannot be made (the case validation has refused it first).
+pub(crate) fn body_bounds(body: &BodyConfig) -> Option<(Vec<Real>, Vec<Real>)> {
+    if body.is_solid() {
+        body.solid().ok().map(|s| {
+            let (lo, hi) = s.bounds();
+            (lo.iter().copied().collect(), hi.iter().copied().collect())
+        })
+    } else {
+        body.shape().ok().map(|s| {
+            let (lo, hi) = s.bounds();
+            (vec![lo.x, lo.y], vec![hi.x, hi.y])
+        })
+    }
 }
 
 /// The ratio of the spacings of two successive levels of a case's refinement (1 without).

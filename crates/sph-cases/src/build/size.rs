@@ -119,16 +119,8 @@ fn refined_extra<const D: usize>(case: &Case) -> Result<u64, CaseError> {
         let (a, b) = match region {
             RegionConfig::Box { min, max, .. } => (to_vector::<D>(min), to_vector::<D>(max)),
             RegionConfig::Band { body, width, .. } => {
-                let (a, b): (Vec<Real>, Vec<Real>) = match &g.bodies[*body] {
-                    body if body.is_solid() => body.solid().ok().map_or((vec![0.0; D], vec![0.0; D]), |s| {
-                        let (a, b) = s.bounds();
-                        (a.iter().copied().collect(), b.iter().copied().collect())
-                    }),
-                    body => body.shape().ok().map_or((vec![0.0; D], vec![0.0; D]), |s| {
-                        let (a, b) = s.bounds();
-                        (vec![a.x, a.y], vec![b.x, b.y])
-                    }),
-                };
+                let (a, b) =
+                    super::refine::body_bounds(&g.bodies[*body]).unwrap_or((vec![0.0; D], vec![0.0; D]));
                 let grow =
                     |v: &[Real], w: Real| Vector::<D>::from_fn(|k, _| v.get(k).copied().unwrap_or(0.0) + w);
                 (grow(&a, -width), grow(&b, *width))
