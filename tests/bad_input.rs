@@ -377,12 +377,30 @@ fn the_particle_count_is_known_before_anything_is_allocated() {
     for entry in std::fs::read_dir(common::root().join("cases")).unwrap() {
         let path = entry.unwrap().path();
         let case = Case::from_file(&path).unwrap();
-        let (n, built) = match case.dimension {
-            2 => (size::count::<2>(&case).unwrap(), build::solver::<2>(&case).unwrap().0.particles().len()),
-            _ => (size::count::<3>(&case).unwrap(), build::solver::<3>(&case).unwrap().0.particles().len()),
+        // (own particles, a symmetry plane's images)
+        fn built<const D: usize>(case: &Case) -> (usize, usize) {
+            let s = build::solver::<D>(case).unwrap().0;
+            (s.own_particles().len(), s.symmetry().map_or(0, |m| m.image_count()))
+        }
+        let (n, (built, images)) = match case.dimension {
+            2 => (size::count::<2>(&case).unwrap(), built::<2>(&case)),
+            _ => (size::count::<3>(&case).unwrap(), built::<3>(&case)),
         };
-        let error = n.total() as f64 / built as f64 - 1.0;
+        let error = n.own() as f64 / built as f64 - 1.0;
         assert!((0.0..0.05).contains(&error), "{}: counted {n:?}, built {built}", path.display());
+        // The images are bounded by the lattice points of their slab, air included.
+        assert!(
+            n.images as usize >= images,
+            "{}: {} images counted, {images} laid",
+            path.display(),
+            n.images
+        );
+        assert!(
+            n.images as usize <= 3 * images.max(1),
+            "{}: {} images counted, {images} laid",
+            path.display(),
+            n.images
+        );
     }
     // A spacing far too fine for the machine is refused with the count it would need.
     let path = common::root().join("cases/still_water_2d.ron");

@@ -150,6 +150,24 @@ fn a_3d_tank_with_symplectic_steps_and_mdbc_walls_resumes_bit_for_bit() {
     stopped_and_resumed_equals_straight("restart-3d", &case, &[20, 41], (2, 1));
 }
 
+/// A half dam break on its symmetry plane (the column's centre line): the images, the rows
+/// they were laid from and the displacement since they were laid are in the checkpoint, so
+/// a stop between two layings resumes bit for bit.
+#[test]
+fn a_half_dam_break_on_a_symmetry_plane_resumes_bit_for_bit() {
+    let case = case_with(
+        "dam_break_2d.ron",
+        &[
+            ("dp", "0.005"),
+            ("end_time", "0.06"),
+            ("geometry.symmetry_plane", "Some(TankFace(axis: 0, side: Low))"),
+            ("front", "None"),
+            ("validation", "None"),
+        ],
+    );
+    stopped_and_resumed_equals_straight("restart-symmetry", &case, &[41, 97], (2, 1));
+}
+
 #[test]
 fn a_refined_dam_break_with_shifting_resumes_bit_for_bit() {
     // A band of level 1 across the column (splits at the start, merges as the fluid leaves

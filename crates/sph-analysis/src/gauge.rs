@@ -12,8 +12,11 @@
 //! Water above that, a jet or spray that has left the column, does not count: a gauge sees
 //! the column under it, as a wave probe in a tank does. With no water at the first point the
 //! level is 0.
+//!
+//! Beside a symmetry plane (`Gauge::mirror`) the particles' mirror images count too, as the
+//! solver's pair sums count them: the water across the plane is the image of the water here.
 
-use sph_core::{ParticleKind, ParticleSet, Real};
+use sph_core::{ParticleKind, ParticleSet, Real, SymmetryPlane};
 use sph_kernels::Kernel;
 
 /// Where and how finely a gauge looks.
@@ -27,6 +30,9 @@ pub struct Gauge<'a> {
     pub dp: Real,
     /// Distance between the points of the scan, m (> 0).
     pub step: Real,
+    /// The case's symmetry plane (normal to a horizontal axis), whose images of the
+    /// particles count as particles.
+    pub mirror: Option<SymmetryPlane>,
 }
 
 /// The fluid particles (or, with `walls`, the wall particles) within reach of the vertical
@@ -34,17 +40,22 @@ pub struct Gauge<'a> {
 /// height.
 fn column<const D: usize, K: Kernel<D>>(
     p: &ParticleSet<D>,
-    at: &[Real],
+    gauge: &Gauge<'_>,
     walls: bool,
 ) -> Vec<(Real, Real, Real, Real)> {
     let (pos, kind, m, rho, hs) =
         (p.positions(), p.kinds(), p.masses(), p.densities(), p.smoothing_lengths());
+    let at = gauge.at;
+    let near = |i: usize, x: &sph_core::Vector<D>| {
+        let r2: Real = (0..D - 1).map(|c| (x[c] - at[c]).powi(2)).sum();
+        let reach = K::SUPPORT * hs[i];
+        (r2 < reach * reach).then(|| (x[D - 1], r2, m[i] / rho[i], hs[i]))
+    };
     let mut out: Vec<(Real, Real, Real, Real)> = (0..p.len())
         .filter(|&i| (kind[i] == ParticleKind::Boundary) == walls)
-        .filter_map(|i| {
-            let r2: Real = (0..D - 1).map(|c| (pos[i][c] - at[c]).powi(2)).sum();
-            let reach = K::SUPPORT * hs[i];
-            (r2 < reach * reach).then(|| (pos[i][D - 1], r2, m[i] / rho[i], hs[i]))
+        .flat_map(|i| {
+            let image = gauge.mirror.and_then(|plane| near(i, &plane.reflect_point(pos[i])));
+            near(i, &pos[i]).into_iter().chain(image)
         })
         .collect();
     out.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -72,7 +83,7 @@ fn fraction<const D: usize, K: Kernel<D>>(
 /// first falls below 1/2, scanning up from dp/2 above the floor (see the module docs); 0
 /// where there is no water at the gauge.
 pub fn water_level<const D: usize, K: Kernel<D>>(p: &ParticleSet<D>, kernel: &K, gauge: &Gauge<'_>) -> Real {
-    let column = column::<D, K>(p, gauge.at, false);
+    let column = column::<D, K>(p, gauge, false);
     let Some(top) = column.last().map(|c| c.0) else { return 0.0 };
     let h_max = column.iter().map(|c| c.3).fold(0.0, Real::max);
     scan(gauge, top + K::SUPPORT * h_max, |z| fraction(kernel, &column, h_max, z))
@@ -91,8 +102,8 @@ pub fn water_level_beside_walls<const D: usize, K: Kernel<D>>(
     kernel: &K,
     gauge: &Gauge<'_>,
 ) -> Real {
-    let fluid = column::<D, K>(p, gauge.at, false);
-    let walls = column::<D, K>(p, gauge.at, true);
+    let fluid = column::<D, K>(p, gauge, false);
+    let walls = column::<D, K>(p, gauge, true);
     let Some(top) = fluid.last().map(|c| c.0) else { return 0.0 };
     let h_max = fluid.iter().chain(&walls).map(|c| c.3).fold(0.0, Real::max);
     scan(gauge, top + K::SUPPORT * h_max, |z| {
@@ -167,7 +178,7 @@ mod tests {
         let dp = 0.01;
         for depth in [0.2, 0.05, 0.02] {
             let p = still(depth, dp);
-            let g = Gauge { at: &[0.2], floor: 0.0, dp, step: dp / 10.0 };
+            let g = Gauge { at: &[0.2], floor: 0.0, dp, step: dp / 10.0, mirror: None };
             for level in [water_level(&p, &WendlandC2, &g), water_level(&p, &CubicSpline, &g)] {
                 eprintln!("depth {depth} m: level {level:.6} m, {:+.4} dp", (level - depth) / dp);
                 assert!((level - depth).abs() < 0.1 * dp, "depth {depth}: level {level}");
@@ -186,10 +197,35 @@ mod tests {
                 }
             }
         }
-        let g = Gauge { at: &[0.06, 0.06], floor: 0.0, dp, step: dp / 10.0 };
+        let g = Gauge { at: &[0.06, 0.06], floor: 0.0, dp, step: dp / 10.0, mirror: None };
         let level = water_level(&p3, &WendlandC2, &g);
         eprintln!("3D depth 0.15 m: level {level:.6} m, {:+.4} dp", (level - 0.15) / dp);
         assert!((level - 0.15).abs() < 0.1 * dp, "3D level {level}");
+    }
+
+    /// Still water 0.1 m deep whose left edge x = 0 is a symmetry plane, 2D: at 0.5 and 1.5 dp
+    /// from the plane a gauge that counts the images reads the depth within dp/10, as in open
+    /// water; one that does not reads low at 0.5 dp (half its support is empty). A plane put
+    /// at the wrong place (x = -dp) reads low again.
+    #[test]
+    fn a_gauge_beside_a_symmetry_plane_counts_the_images() {
+        let dp = 0.01;
+        let p = still(0.1, dp);
+        let plane = SymmetryPlane { axis: 0, at: 0.0, domain_above: true };
+        for x in [0.5 * dp, 1.5 * dp] {
+            let at = [x];
+            let g = Gauge { at: &at, floor: 0.0, dp, step: dp / 10.0, mirror: Some(plane) };
+            let level = water_level(&p, &WendlandC2, &g);
+            assert!((level - 0.1).abs() < 0.1 * dp, "x = {x}: level {level} with the images");
+        }
+        let at = [0.5 * dp];
+        let bare =
+            water_level(&p, &WendlandC2, &Gauge { at: &at, floor: 0.0, dp, step: dp / 10.0, mirror: None });
+        assert!(bare < 0.1 - 0.1 * dp, "without the images: {bare}");
+        let off = SymmetryPlane { at: -dp, ..plane };
+        let g = Gauge { at: &at, floor: 0.0, dp, step: dp / 10.0, mirror: Some(off) };
+        let level = water_level(&p, &WendlandC2, &g);
+        assert!(level < 0.1 - 0.1 * dp, "a plane a spacing off: {level}");
     }
 
     /// Still water 0.1 m deep against a vertical wall (three layers at x < 0, rising to 0.2 m),
@@ -216,7 +252,7 @@ mod tests {
         }
         for off in [0.5, 1.5] {
             let at = [off * dp];
-            let g = Gauge { at: &at, floor: 0.0, dp, step: dp / 10.0 };
+            let g = Gauge { at: &at, floor: 0.0, dp, step: dp / 10.0, mirror: None };
             let (plain, corrected) =
                 (water_level(&p, &WendlandC2, &g), water_level_beside_walls(&p, &WendlandC2, &g));
             eprintln!(
@@ -238,7 +274,7 @@ mod tests {
             }
         }
         // Away from every wall the two agree.
-        let g = Gauge { at: &[0.25], floor: 0.0, dp, step: dp / 10.0 };
+        let g = Gauge { at: &[0.25], floor: 0.0, dp, step: dp / 10.0, mirror: None };
         let (a, b) = (water_level(&p, &WendlandC2, &g), water_level_beside_walls(&p, &WendlandC2, &g));
         assert!((a - b).abs() < 1e-3 * dp && (a - depth).abs() < 0.1 * dp, "{a} vs {b}");
     }
@@ -255,11 +291,11 @@ mod tests {
                 push(&mut p, x, dp, ParticleKind::Fluid);
             }
         }
-        let g = Gauge { at: &[0.2], floor: 0.0, dp, step: dp / 10.0 };
+        let g = Gauge { at: &[0.2], floor: 0.0, dp, step: dp / 10.0, mirror: None };
         let level = water_level(&p, &WendlandC2, &g);
         assert!((level - 0.1).abs() < 0.1 * dp, "the column is 0.1 m deep, read {level}");
         // The highest fluid particle within dp, the old measure, would read 0.25 m.
-        let dry = Gauge { at: &[0.9], floor: 0.0, dp, step: dp / 10.0 };
+        let dry = Gauge { at: &[0.9], floor: 0.0, dp, step: dp / 10.0, mirror: None };
         assert_eq!(water_level(&p, &WendlandC2, &dry), 0.0);
         assert_eq!(water_level(&ParticleSet::<2>::new(), &WendlandC2, &g), 0.0);
     }

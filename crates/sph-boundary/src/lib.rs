@@ -30,11 +30,13 @@ mod english2022;
 pub mod interpolation;
 mod monaghan_kos1999;
 pub mod open;
+pub mod symmetry;
 
 pub use adami2012::Adami2012;
 pub use dalrymple_knio2001::DalrympleKnio2001;
 pub use english2022::English2022;
 pub use monaghan_kos1999::MonaghanKos1999;
+pub use symmetry::Mirror;
 
 use sph_core::{EquationOfState, ParticleKind, ParticleSet, Real, Vector};
 use sph_kernels::Kernel;

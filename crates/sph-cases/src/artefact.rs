@@ -103,7 +103,7 @@ pub fn run_tank(case: &Case) -> Result<TankMeasure, CaseError> {
     let mut measures = Vec::new();
     while t <= case.end_time + 1e-12 {
         advance(&mut solver, t)?;
-        measures.push(measure_tank(case, solver.particles())?);
+        measures.push(measure_tank(case, &solver.own_particles())?);
         t += case.diagnostics_interval;
     }
     gaps::average(&measures)
@@ -135,7 +135,8 @@ pub fn run_channel(case: &Case) -> Result<[Real; 3], CaseError> {
     for (k, &t) in POISEUILLE_TIMES.iter().enumerate() {
         advance(&mut solver, t)?;
         let walls = (case.geometry.tank_min[1], case.geometry.tank_max[1]);
-        out[k] = poiseuille_error(solver.particles(), walls, case.gravity[0], case.dp, nu, solver.time());
+        out[k] =
+            poiseuille_error(&solver.own_particles(), walls, case.gravity[0], case.dp, nu, solver.time());
     }
     Ok(out)
 }

@@ -72,31 +72,49 @@ pub struct DistributedReport {
 ///   plane (up to twice the zone's thickness away), and a wall particle in the halo may read
 ///   that buffer particle.
 pub fn halo_width<const D: usize>(case: &Case, particles: &ParticleSet<D>) -> Real {
-    let support = case.kernel.support() * case.h();
-    let second = matches!(case.boundary, BoundaryName::Mdbc | BoundaryName::Adami) || case.shifting.is_some();
-    let mirror = match (case.boundary, particles.vector_field("wall_normal")) {
-        (BoundaryName::Mdbc, Some(h)) => particles.vector(h).iter().map(|m| m.norm()).fold(0.0, Real::max),
-        _ => 0.0,
-    };
     let zone = case
         .geometry
         .open_boundaries
         .iter()
         .map(|z| case.open_layers(z) as Real * case.dp)
         .fold(0.0, Real::max);
-    let open = if zone > 0.0 { support + 2.0 * zone } else { 0.0 };
-    support * if second { 2.0 } else { 1.0 } + mirror + open
+    let open = if zone > 0.0 { case.kernel.support() * case.h() + 2.0 * zone } else { 0.0 };
+    pair_reach(case, particles) + open
+}
+
+/// How far past a plane a particle must see for the pair sums of this case, m: the kernel's
+/// support, twice it where a step reads a neighbour's own neighbourhood (mDBC and Adami walls,
+/// shifting), and for mDBC the longest mirror vector on top. A distributed run's halo
+/// ([`halo_width`]) reaches further still near open boundaries; a symmetry plane's images
+/// reach this far (a buffer particle's zone mirror lies across the zone's plane, at the same
+/// distance from a symmetry plane).
+pub fn pair_reach<const D: usize>(case: &Case, particles: &ParticleSet<D>) -> Real {
+    let support = case.kernel.support() * case.h();
+    let second = matches!(case.boundary, BoundaryName::Mdbc | BoundaryName::Adami) || case.shifting.is_some();
+    let mirror = match (case.boundary, particles.vector_field("wall_normal")) {
+        (BoundaryName::Mdbc, Some(h)) => particles.vector(h).iter().map(|m| m.norm()).fold(0.0, Real::max),
+        _ => 0.0,
+    };
+    support * if second { 2.0 } else { 1.0 } + mirror
 }
 
 /// Refuses what a distributed run cannot run right yet, naming the field: refinement
 /// creates particles anywhere in the fluid, whose ids a rank cannot yet draw without
-/// clashing with another rank's.
+/// clashing with another rank's; a symmetry plane's images are halo rows of their own.
 pub fn check_supported(case: &Case) -> Result<(), CaseError> {
     if case.refinement.is_some() {
         return Err(CaseError::invalid(
             "refinement",
             "Some(..)",
             "left out in a distributed run (not supported across ranks yet)",
+        ));
+    }
+    if let Some(face) = case.geometry.symmetry_plane {
+        return Err(CaseError::invalid(
+            "geometry.symmetry_plane",
+            format!("Some({face:?})"),
+            "None in a distributed run (its images are halo rows, which a run across ranks keeps for \
+             its neighbours; not supported across ranks yet)",
         ));
     }
     Ok(())

@@ -484,10 +484,10 @@ mod tests {
         std::fs::create_dir_all(run.join("vtk")).unwrap();
         for (k, t) in [0.0, 0.5].into_iter().enumerate() {
             let name = format!("vtk/p{k}.vtu");
-            sph_io::write_vtu(&run.join(&name), solver.particles(), t).unwrap();
+            sph_io::write_vtu(&run.join(&name), &solver.own_particles(), t).unwrap();
             pvd.add(t, &name).unwrap();
         }
-        let direct = artefact::measure_bodies(&case, solver.particles()).unwrap();
+        let direct = artefact::measure_bodies(&case, &solver.own_particles()).unwrap();
         let (gaps, n) = gaps_of_run(&case, &run, 0.25, Real::INFINITY).unwrap();
         assert_eq!(gaps_of_run(&case, &run, 0.0, 0.25).unwrap().1, 1, "the window's end is kept to");
         assert_eq!(n, 1);

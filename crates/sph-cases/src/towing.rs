@@ -69,17 +69,17 @@ fn current_in<const D: usize>(case: &Case) -> Result<CurrentReport, CaseError> {
         probe_x: 0.5 * (inlet.point[0] + outlet.point[0]),
         dp: case.dp,
     };
-    let mut measure = CurrentMeasure::new(setup, solver.particles());
+    let mut measure = CurrentMeasure::new(setup, &solver.own_particles());
     let mut t = case.diagnostics_interval;
     while t <= case.end_time + 1e-12 {
         advance(&mut solver, t)?;
         let levels: Vec<Real> =
-            case.gauges.iter().map(|g| gauge_level(case, solver.particles(), g)).collect();
-        measure.sample(solver.particles(), solver.time(), solver.exchanged(), &levels);
+            case.gauges.iter().map(|g| gauge_level(case, &solver.own_particles(), g)).collect();
+        measure.sample(&solver.own_particles(), solver.time(), solver.exchanged(), &levels);
         t += case.diagnostics_interval;
     }
     measure
-        .report(solver.particles(), solver.time(), solver.exchanged(), solver.steps())
+        .report(&solver.own_particles(), solver.time(), solver.exchanged(), solver.steps())
         .ok_or_else(|| CaseError::invalid("end_time", case.end_time, "longer than one flow-through time"))
 }
 
@@ -88,15 +88,15 @@ fn current_in<const D: usize>(case: &Case) -> Result<CurrentReport, CaseError> {
 pub fn run_closed_channel(case: &Case) -> Result<ChannelReport, CaseError> {
     let (speed, _) = flow_through(case)?;
     let (mut solver, _) = build::solver::<2>(case)?;
-    let mass_start = summary(solver.particles()).mass;
-    let mut pressure = vec![channel_sample(solver.particles(), 0.0)];
+    let mass_start = summary(&solver.own_particles()).mass;
+    let mut pressure = vec![channel_sample(&solver.own_particles(), 0.0)];
     let mut t = case.diagnostics_interval;
     while t <= case.end_time + 1e-12 {
         advance(&mut solver, t)?;
-        pressure.push(channel_sample(solver.particles(), solver.time()));
+        pressure.push(channel_sample(&solver.own_particles(), solver.time()));
         t += case.diagnostics_interval;
     }
-    Ok(channel_report(speed, case.rho0, pressure, (mass_start, summary(solver.particles()).mass)))
+    Ok(channel_report(speed, case.rho0, pressure, (mass_start, summary(&solver.own_particles()).mass)))
 }
 
 /// Runs a case with one body and `force_coefficients`, and averages the drag and lift
@@ -139,7 +139,7 @@ pub fn run_drag(case: &Case, average_over: Real) -> Result<DragReport, CaseError
             series.push((solver.time(), sum[0] / span * scale));
         }
         if solver.time() > case.end_time - average_over {
-            upstream.sample(solver.particles());
+            upstream.sample(&solver.own_particles());
         }
         (sum, span) = ([0.0; 2], 0.0);
         t += case.diagnostics_interval;

@@ -13,12 +13,14 @@ pub mod periodicity;
 pub mod state;
 #[cfg(feature = "strategies")]
 pub mod strategies;
+pub mod symmetry;
 
 pub use eos::{EquationOfState, LinearEos, Tait};
 pub use error::{CoreError, Result};
 pub use particles::{FieldHandle, NewParticle, ParticleId, ParticleKind, ParticleSet};
 pub use periodicity::Periodicity;
 pub use state::{Record, State};
+pub use symmetry::SymmetryPlane;
 
 /// The floating-point type of every physical quantity.
 pub type Real = f64;

@@ -7,6 +7,7 @@
 
 use crate::{CoreError, Real, Result, State, Vector};
 
+mod reflect;
 mod rows;
 
 /// What a particle is and how the solver treats it.

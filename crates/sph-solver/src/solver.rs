@@ -6,6 +6,7 @@ use crate::rhs::Derivatives;
 use crate::{format_vector, ForceModel, RightHandSide, SolverError};
 use rayon::prelude::*;
 use sph_boundary::open::{Exchange, NoOpenBoundaries, OpenBoundaries};
+use sph_boundary::Mirror;
 use sph_core::{ParticleKind, ParticleSet, Real, State, Vector};
 use sph_refine::{Ledger, NoRefinement, Refiner};
 
@@ -38,6 +39,8 @@ pub struct SolverParts<const D: usize> {
     pub reorder_every: u64,
     /// Splitting and merging after each step ([`NoRefinement`]: uniform resolution).
     pub refine: Box<dyn Refiner<D>>,
+    /// A symmetry plane's mirror images, refreshed before each step (`None`: no plane).
+    pub symmetry: Option<Mirror<D>>,
 }
 
 impl<const D: usize> SolverParts<D> {
@@ -57,6 +60,7 @@ impl<const D: usize> SolverParts<D> {
             limits,
             reorder_every,
             refine: Box::new(NoRefinement),
+            symmetry: None,
         }
     }
 }
@@ -136,6 +140,7 @@ pub struct Solver<const D: usize> {
     /// Particle shifts capped since the start.
     capped_shifts: u64,
     reduction: Box<dyn TimeStepReduction>,
+    symmetry: Option<Mirror<D>>,
 }
 
 impl<const D: usize> std::fmt::Debug for Solver<D> {
@@ -163,12 +168,24 @@ impl<const D: usize> Solver<D> {
             limits,
             reorder_every,
             mut refine,
+            mut symmetry,
         } = parts;
         model.initialise(&mut particles)?;
         open.initialise(&mut particles, model.eos())?;
         // The initial refinement before the integrator registers its fields (zero for all).
         let refined = refine.initialise(&mut particles)?;
         integrator.initialise(&mut particles)?;
+        // The images last, so they carry every field the parts registered.
+        if let Some(m) = &mut symmetry {
+            if refine.name() != "none" {
+                return Err(SolverError::Config {
+                    field: "symmetry",
+                    value: "a plane".into(),
+                    allowed: "no refinement with a symmetry plane yet (a split would split an image)",
+                });
+            }
+            m.initialise(&mut particles)?;
+        }
         let s = Self {
             particles,
             model,
@@ -184,6 +201,7 @@ impl<const D: usize> Solver<D> {
             refined,
             capped_shifts: 0,
             reduction: Box::new(OwnTimeStep),
+            symmetry,
         };
         s.check()?;
         Ok(s)
@@ -192,6 +210,9 @@ impl<const D: usize> Solver<D> {
     /// Advances one step; returns the step size, s. On instability the state is left as it
     /// was after the failed step, for output.
     pub fn step(&mut self) -> Result<Real, SolverError> {
+        if let Some(m) = &mut self.symmetry {
+            m.update(&mut self.particles)?;
+        }
         let reorder = self.reorder_every > 0 && self.steps.is_multiple_of(self.reorder_every);
         let mut rhs =
             StepRhs { model: &mut *self.model, open: &mut *self.open, reduction: &mut *self.reduction };
@@ -298,6 +319,9 @@ impl<const D: usize> Solver<D> {
         self.model.save_state("solver.model", &self.particles, s);
         self.open.save_state("solver.open", s);
         self.integrator.save_state("solver.integrator", s);
+        if let Some(m) = &self.symmetry {
+            m.save_state("solver.symmetry", s);
+        }
     }
 
     /// Replaces the state of this solver (built from the same case) with what
@@ -359,12 +383,35 @@ impl<const D: usize> Solver<D> {
         self.model.restore_state("solver.model", &self.particles, s)?;
         self.open.restore_state("solver.open", s)?;
         self.integrator.restore_state("solver.integrator", s)?;
+        if let Some(m) = &mut self.symmetry {
+            m.restore_state("solver.symmetry", &self.particles, s)?;
+        }
         self.check()
     }
 
-    /// The particles.
+    /// The particles, a symmetry plane's images included (halo rows, [`ParticleSet::owns`]);
+    /// [`Solver::own_particles`] leaves them out.
     pub fn particles(&self) -> &ParticleSet<D> {
         &self.particles
+    }
+
+    /// The particles of the domain: [`Solver::particles`] without a symmetry plane's images
+    /// (a copy when there are images, else the set itself).
+    pub fn own_particles(&self) -> std::borrow::Cow<'_, ParticleSet<D>> {
+        match &self.symmetry {
+            Some(m) if m.image_count() > 0 => {
+                let mut own = self.particles.clone();
+                let own_rows = self.particles.owns();
+                own.remove_where(|i| !own_rows(i));
+                std::borrow::Cow::Owned(own)
+            }
+            _ => std::borrow::Cow::Borrowed(&self.particles),
+        }
+    }
+
+    /// The symmetry plane's images (`None` without a plane).
+    pub fn symmetry(&self) -> Option<&Mirror<D>> {
+        self.symmetry.as_ref()
     }
 
     /// The particles, for a driver that moves them between processes between steps (a

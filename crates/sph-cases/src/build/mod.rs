@@ -17,7 +17,8 @@ use sph_boundary::open::{
     OutletVelocity, Slab, Zones,
 };
 use sph_boundary::{
-    Adami2012, BoundaryModel, DalrympleKnio2001, English2022, MonaghanKos1999, WallSlip, BODY, WALL_NORMAL,
+    Adami2012, BoundaryModel, DalrympleKnio2001, English2022, Mirror, MonaghanKos1999, WallSlip, BODY,
+    WALL_NORMAL,
 };
 use sph_core::{EquationOfState, LinearEos, NewParticle, ParticleKind, ParticleSet, Real, Tait, Vector};
 use sph_geometry::{body_particles, box_body, fill_box, solid_particles, tank_walls, Shape2, Shape3};
@@ -399,6 +400,7 @@ pub fn solver<const D: usize>(case: &Case) -> Result<(Solver<D>, BuildInfo), Cas
         IntegratorConfig::Symplectic => Box::new(Symplectic::new()),
     };
     let limits = limits::<D>(case);
+    let symmetry = mirror::<D>(case, &particles)?;
     let solver = Solver::new(SolverParts {
         particles,
         model,
@@ -407,11 +409,14 @@ pub fn solver<const D: usize>(case: &Case) -> Result<(Solver<D>, BuildInfo), Cas
         limits,
         reorder_every: case.reorder_every,
         refine,
+        symmetry,
     })?;
-    // Counted after the solver's start, which made the initial refinement.
+    // Counted after the solver's start, which made the initial refinement (a symmetry
+    // plane's images are not counted).
+    let own = solver.own_particles();
     let info = BuildInfo {
-        fluid: solver.particles().count(ParticleKind::Fluid),
-        boundary: solver.particles().count(ParticleKind::Boundary),
+        fluid: own.count(ParticleKind::Fluid),
+        boundary: own.count(ParticleKind::Boundary),
         wall_layers: case.wall_layers(),
         refined_body_walls: refine::body_wall_spacings(case)
             .into_iter()
@@ -423,7 +428,25 @@ pub fn solver<const D: usize>(case: &Case) -> Result<(Solver<D>, BuildInfo), Cas
         c0,
         nu_equivalent,
     };
+    drop(own);
     Ok((solver, info))
+}
+
+/// The mirror images of a case's symmetry plane: reaching as far past it as the pair sums
+/// need ([`crate::distributed::pair_reach`]: the support, twice it where a step reads a
+/// neighbour's own neighbourhood, and mDBC's longest mirror vector), laid afresh when a
+/// particle has moved half a skin of a quarter support.
+fn mirror<const D: usize>(case: &Case, particles: &ParticleSet<D>) -> Result<Option<Mirror<D>>, CaseError> {
+    let Some(plane) = case.symmetry_plane() else { return Ok(None) };
+    let skin = 0.25 * case.kernel.support() * case.h();
+    let width = crate::distributed::pair_reach(case, particles);
+    Mirror::new(plane, width, skin).map(Some).map_err(|e| {
+        CaseError::invalid(
+            "geometry.symmetry_plane",
+            format!("{:?}", case.geometry.symmetry_plane),
+            e.to_string(),
+        )
+    })
 }
 
 /// The physics of a case with its kernel chosen: the force model, the open boundaries, and

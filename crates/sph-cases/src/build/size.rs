@@ -2,7 +2,7 @@
 //! anything is allocated, so that a dp too small for the machine is a clear error with the
 //! count it would need, not an abort or a wrapped index.
 
-use crate::case::{to_vector, BodyConfig, Case, RegionConfig};
+use crate::case::{to_vector, BodyConfig, BoundaryName, Case, RegionConfig};
 use crate::CaseError;
 use sph_core::{Real, Vector};
 use sph_geometry::{body_particle_estimate, box_points, solid_particle_bound, tank_wall_count};
@@ -25,11 +25,19 @@ pub struct ParticleCount {
     pub walls: u64,
     /// Buffer particles of the open boundaries.
     pub buffers: u64,
+    /// At most the mirror images of a symmetry plane: the lattice points of the slab the
+    /// images fill (0 without a plane).
+    pub images: u64,
 }
 
 impl ParticleCount {
-    /// All of them.
+    /// All of them, images included.
     pub fn total(&self) -> u64 {
+        self.own().saturating_add(self.images)
+    }
+
+    /// The case's own particles: fluid, walls and buffers.
+    pub fn own(&self) -> u64 {
         self.fluid.saturating_add(self.walls).saturating_add(self.buffers)
     }
 }
@@ -97,7 +105,32 @@ pub fn count<const D: usize>(case: &Case) -> Result<ParticleCount, CaseError> {
         buffers = buffers.saturating_add(opening.saturating_mul(case.open_layers(zone) as u64));
     }
     let fluid = fluid.checked_add(refined_extra::<D>(case)?).ok_or_else(|| too_many("the refined fluid"))?;
-    Ok(ParticleCount { fluid, walls, buffers })
+    let images = image_bound::<D>(case).ok_or_else(|| too_many("the symmetry plane's images"))?;
+    Ok(ParticleCount { fluid, walls, buffers, images })
+}
+
+/// The lattice points of the slab a symmetry plane's images fill: as deep as their reach (the
+/// pair sums' reach, `crate::distributed::pair_reach`, with mDBC's mirror vectors at their
+/// longest across the wall layers, 2 layers - 1 spacings) and the skin, across the tank and
+/// its walls. An upper bound: the slab's points in air hold no particle.
+fn image_bound<const D: usize>(case: &Case) -> Option<u64> {
+    let Some(plane) = case.symmetry_plane() else { return Some(0) };
+    let g = &case.geometry;
+    let support = case.kernel.support() * case.h();
+    let second = matches!(case.boundary, BoundaryName::Mdbc | BoundaryName::Adami) || case.shifting.is_some();
+    let layers = case.wall_layers() as Real;
+    let mirror = if case.boundary == BoundaryName::Mdbc { (2.0 * layers - 1.0) * case.dp } else { 0.0 };
+    let depth = support * if second { 2.0 } else { 1.0 } + mirror + 0.25 * support;
+    let reach = layers * case.dp;
+    let (mut lo, mut hi) = (to_vector::<D>(&g.tank_min), to_vector::<D>(&g.tank_max));
+    for k in (0..D).filter(|&k| k != plane.axis) {
+        lo[k] -= reach;
+        hi[k] += reach;
+    }
+    let a = plane.axis;
+    (lo[a], hi[a]) =
+        if plane.domain_above { (plane.at, plane.at + depth) } else { (plane.at - depth, plane.at) };
+    box_points(&lo, &hi, case.dp).map(|n| n as u64 + 1)
 }
 
 /// The particles a case's refinement adds at the start, over the parents they replace: each
@@ -193,8 +226,12 @@ fn available_memory() -> Option<u64> {
 pub fn check<const D: usize>(case: &Case, memory: Option<u64>) -> Result<ParticleCount, CaseError> {
     let n = count::<D>(case)?;
     let total = n.total();
-    let describe =
-        || format!("{total} particles ({} fluid, {} walls, {} buffers)", n.fluid, n.walls, n.buffers);
+    let describe = || {
+        format!(
+            "{total} particles ({} fluid, {} walls, {} buffers, {} symmetry images)",
+            n.fluid, n.walls, n.buffers, n.images
+        )
+    };
     if total > u32::MAX as u64 {
         return Err(CaseError::invalid(
             "dp",

@@ -75,8 +75,18 @@ impl Case {
         zone.normal.iter().position(|&c| c != 0.0).unwrap_or(0)
     }
 
+    /// The case's symmetry plane (`geometry.symmetry_plane`), with the tank on its domain side.
+    pub fn symmetry_plane(&self) -> Option<sph_core::SymmetryPlane> {
+        let face = self.geometry.symmetry_plane?;
+        let (at, domain_above) = match face.side {
+            super::FaceSide::Low => (*self.geometry.tank_min.get(face.axis)?, true),
+            super::FaceSide::High => (*self.geometry.tank_max.get(face.axis)?, false),
+        };
+        Some(sph_core::SymmetryPlane { axis: face.axis, at, domain_above })
+    }
+
     /// Which tank ends have no wall, per axis (low end, high end): both ends of a periodic
-    /// axis, and the end behind each open boundary.
+    /// axis, the end behind each open boundary and a symmetry plane.
     pub fn open_ends<const D: usize>(&self) -> [[bool; 2]; D] {
         let mut ends = [[false; 2]; D];
         for (k, e) in ends.iter_mut().enumerate() {
@@ -89,6 +99,12 @@ impl Case {
             if a < D {
                 ends[a][if zone.normal[a] > 0.0 { 0 } else { 1 }] = true;
             }
+        }
+        if let Some(face) = self.geometry.symmetry_plane.filter(|f| f.axis < D) {
+            ends[face.axis][match face.side {
+                super::FaceSide::Low => 0,
+                super::FaceSide::High => 1,
+            }] = true;
         }
         ends
     }

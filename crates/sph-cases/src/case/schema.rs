@@ -395,6 +395,33 @@ pub struct Geometry {
     /// Fluid blocks, each filled on the lattice of spacing dp, at rest with hydrostatic
     /// density under its own top.
     pub fluid: Vec<FluidBlock>,
+    /// A face of the tank that is a symmetry plane instead of a wall (default none): the
+    /// centre plane of a hull, so a case holds half the tank. The face gets no wall; the
+    /// particles near it see their mirror images across it (`sph_boundary::Mirror`). A
+    /// vertical face (normal to a horizontal axis), e.g. `Some(TankFace(axis: 1, side: Low))`
+    /// for y = tank_min[1].
+    #[serde(default)]
+    pub symmetry_plane: Option<TankFace>,
+}
+
+/// One face of the tank: the plane `x[axis] = tank_min[axis]` (`Low`) or `tank_max[axis]`
+/// (`High`).
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
+pub struct TankFace {
+    /// The axis the face is normal to (0 = x, 1 = y, 2 = z).
+    pub axis: usize,
+    /// Which end of that axis.
+    pub side: FaceSide,
+}
+
+/// An end of an axis of the tank.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
+pub enum FaceSide {
+    /// The face at `tank_min`.
+    Low,
+    /// The face at `tank_max`.
+    High,
 }
 
 /// A body of fixed wall particles, in layers that follow its surface, with wall normals.

@@ -4,9 +4,9 @@
 //! what is allowed.
 
 use super::schema::{
-    BodyConfig, BoundaryName, BufferVelocityConfig, Case, DiffusionConfig, EosConfig, FluidBlock, Gauge,
-    Geometry, IntegratorConfig, OpenBoundaryConfig, OpenKind, SurfaceShape, Validation, ViscosityConfig,
-    ZoneDensity,
+    BodyConfig, BoundaryName, BufferVelocityConfig, Case, DiffusionConfig, EosConfig, FaceSide, FluidBlock,
+    Gauge, Geometry, IntegratorConfig, OpenBoundaryConfig, OpenKind, SurfaceShape, Validation,
+    ViscosityConfig, ZoneDensity,
 };
 use super::schema::{PatternName, RefinementConfig, RegionConfig, StencilConfig};
 use crate::CaseError;
@@ -286,6 +286,7 @@ impl Validate for Geometry {
         for (b, block) in self.fluid.iter().enumerate() {
             block.validate(case, &format!("{field}.fluid[{b}]"))?;
         }
+        self.validate_symmetry(case, field)?;
         self.validate_no_overlap(case, field)
     }
 }
@@ -328,6 +329,58 @@ impl Geometry {
                     "a period of at least 3 search radii (3.3 kappa h)",
                 ));
             }
+        }
+        Ok(())
+    }
+
+    /// A symmetry plane is a vertical face of the tank (gravity lies in it, so the image of
+    /// the hydrostatic column is the column), not periodic, not behind an open boundary, and
+    /// not in a run that splits particles (a split would split an image).
+    fn validate_symmetry(&self, case: &Case, field: &str) -> Result<(), CaseError> {
+        let Some(face) = self.symmetry_plane else { return Ok(()) };
+        let d = case.dimension;
+        let name = format!("{field}.symmetry_plane");
+        if face.axis + 1 >= d {
+            return Err(CaseError::invalid(
+                format!("{name}.axis"),
+                face.axis,
+                if d == 2 { "0 (x) in 2D: a vertical face" } else { "0 (x) or 1 (y) in 3D: a vertical face" },
+            ));
+        }
+        if (0..d - 1).any(|k| case.gravity[k] != 0.0) {
+            return Err(CaseError::invalid(
+                "gravity",
+                format!("{:?}", case.gravity),
+                "vertical (along the last axis) in a case with a symmetry plane",
+            ));
+        }
+        if case.is_periodic(face.axis) {
+            return Err(CaseError::invalid(
+                name,
+                format!("{face:?}"),
+                "a face of an axis that is not periodic (a periodic axis has no faces)",
+            ));
+        }
+        let end = match face.side {
+            FaceSide::Low => 0,
+            FaceSide::High => 1,
+        };
+        for (z, zone) in self.open_boundaries.iter().enumerate() {
+            let a = Case::open_axis(zone);
+            if a == face.axis && (if zone.normal[a] > 0.0 { 0 } else { 1 }) == end {
+                return Err(CaseError::invalid(
+                    name,
+                    format!("{face:?}"),
+                    format!("a face with no open boundary behind it ({field}.open_boundaries[{z}] is)"),
+                ));
+            }
+        }
+        if case.refinement.is_some() {
+            return Err(CaseError::invalid(
+                "refinement",
+                "Some(..)",
+                "left out in a case with a symmetry plane (a split would split a mirror image; not supported yet)",
+            ));
         }
         Ok(())
     }

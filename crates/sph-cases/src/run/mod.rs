@@ -18,7 +18,7 @@ pub(crate) use checkpoint::Checkpointer;
 pub use checkpoint::{
     checkpoint_dir, checkpoints, checkpoints_of, rank_suffix, CheckpointEvery, DEFAULT_CHECKPOINT_WALL,
 };
-pub use observer::{state_error, Ending, Findings, Observer, RunState, Start};
+pub use observer::{state_error, Ending, Findings, Observer, OwnState, RunState, Start};
 pub use outputs::gauge_level;
 pub(crate) use outputs::{particle_series, save_particle_series};
 pub use wave_train::{wave_field, wave_report};
@@ -282,10 +282,17 @@ fn run_dim<const D: usize>(
             Start::Resume(s)
         }
     };
-    let mut schedule = Schedule::new(observers::<D>(case, case_dir, opts, &solver, start, ObserverSet::All)?);
+    let mut schedule = Schedule::new(observers::<D>(
+        case,
+        case_dir,
+        opts,
+        &OwnState::new(&solver),
+        start,
+        ObserverSet::All,
+    )?);
     let mut run = RunClock::default();
     match resume {
-        None => schedule.start(&solver)?,
+        None => schedule.start(&OwnState::new(&solver))?,
         Some(s) => {
             schedule.restore(s, solver.time())?;
             run = RunClock::restore(s)?;
@@ -299,12 +306,13 @@ fn run_dim<const D: usize>(
         if solver.time() >= end_time || opts.max_steps.is_some_and(|m| solver.steps() >= m) {
             break Ok(());
         }
-        let n = solver.particles().len() as Real;
+        // A symmetry plane's images are not the case's particles.
+        let n = (solver.particles().len() - solver.symmetry().map_or(0, |m| m.image_count())) as Real;
         if let Err(e) = solver.step() {
             break Err(e.into());
         }
         run.particle_steps += n;
-        schedule.after_step(&solver)?;
+        schedule.after_step(&OwnState::new(&solver))?;
         let interrupted = opts.interrupt.as_ref().is_some_and(|f| f.load(Ordering::Relaxed))
             || opts.interrupt_at_step.is_some_and(|k| solver.steps() >= k);
         if interrupted || checkpoints.due(solver.time()) {
@@ -332,7 +340,7 @@ fn run_dim<const D: usize>(
         return Err(e);
     }
     let ending = if result.is_ok() { Ending::Finished } else { Ending::Unstable };
-    let findings = schedule.finish(&solver, ending)?;
+    let findings = schedule.finish(&OwnState::new(&solver), ending)?;
     result?;
     Ok(RunReport {
         info,

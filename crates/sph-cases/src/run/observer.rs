@@ -85,33 +85,51 @@ pub trait RunState<const D: usize> {
     fn refined(&self) -> Ledger;
 }
 
-impl<const D: usize> RunState<D> for Solver<D> {
+/// What the observers of a run in one process read: the solver, with a symmetry plane's
+/// images left out of the particles (copied without them the first time they are asked for,
+/// so an observer that reads only the loads costs nothing). Made afresh after every step.
+pub struct OwnState<'a, const D: usize> {
+    solver: &'a Solver<D>,
+    own: std::cell::OnceCell<ParticleSet<D>>,
+}
+
+impl<'a, const D: usize> OwnState<'a, D> {
+    /// The state of `solver` as its observers read it.
+    pub fn new(solver: &'a Solver<D>) -> Self {
+        Self { solver, own: std::cell::OnceCell::new() }
+    }
+}
+
+impl<const D: usize> RunState<D> for OwnState<'_, D> {
     fn particles(&self) -> &ParticleSet<D> {
-        Solver::particles(self)
+        if self.solver.symmetry().is_none_or(|m| m.image_count() == 0) {
+            return self.solver.particles();
+        }
+        self.own.get_or_init(|| self.solver.own_particles().into_owned())
     }
 
     fn time(&self) -> Real {
-        Solver::time(self)
+        self.solver.time()
     }
 
     fn steps(&self) -> u64 {
-        Solver::steps(self)
+        self.solver.steps()
     }
 
     fn last_dt(&self) -> Real {
-        Solver::last_dt(self)
+        self.solver.last_dt()
     }
 
     fn body_loads(&self) -> Option<&[BodyLoad<D>]> {
-        self.model().body_loads()
+        self.solver.model().body_loads()
     }
 
     fn exchanged(&self) -> Exchange {
-        Solver::exchanged(self)
+        self.solver.exchanged()
     }
 
     fn refined(&self) -> Ledger {
-        Solver::refined(self)
+        self.solver.refined()
     }
 }
 

@@ -84,6 +84,7 @@ pub fn gauge_level<const D: usize>(case: &Case, p: &ParticleSet<D>, gauge: &Gaug
         floor: case.geometry.tank_min[D - 1],
         dp: case.dp,
         step: gauge.step(case.dp),
+        mirror: case.symmetry_plane(),
     };
     let beside = gauge.beside_walls;
     match case.kernel {

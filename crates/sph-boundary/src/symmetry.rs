@@ -1,0 +1,354 @@
+//! A symmetry plane as a boundary of its own: the particles within reach of the plane are
+//! copied across it as mirror images, so every pair sum near the plane sees the exact image of
+//! the flow (a half hull sees its other half and the water beside it). There is no wall at the
+//! plane, so no boundary layer and no particle-free gap: the images are the condition.
+//!
+//! The images are halo rows ([`sph_core::HALO_FIELD`]), the same rows a distributed run keeps
+//! for its neighbours' particles near a cut, and the solver treats them alike: they take part
+//! in the pair sums, and are left out of the time step, the loads, the stability check and
+//! everything a run writes. Before each step [`Mirror::update`]
+//! 1. brings back every particle of the domain that crossed the plane as its own image (its
+//!    image entered the domain as it left);
+//! 2. refreshes the images in place from their particles, or, when a particle has moved half
+//!    the skin since the images were laid or the set changed (particles created or removed, or
+//!    the rows reordered), lays them afresh: every particle within `width + skin` of the
+//!    plane gets an image.
+//!
+//! `width` is how far past the plane a particle near it must see: the kernel's support, or
+//! twice it where a step reads a neighbour's own neighbourhood (Adami and mDBC walls,
+//! shifting), as for a distributed run's halo. The images are integrated with everyone else
+//! within the step, and those within one support of the plane have whole neighbourhoods, so
+//! they stay the images of their particles to round-off until the next refresh.
+
+use sph_core::{FieldHandle, ParticleKind, ParticleSet, Real, State, SymmetryPlane, Vector, HALO_FIELD};
+
+use crate::BoundaryError;
+
+/// The mirror images across one symmetry plane.
+#[derive(Debug, Clone)]
+pub struct Mirror<const D: usize> {
+    plane: SymmetryPlane,
+    width: Real,
+    skin: Real,
+    halo: Option<FieldHandle>,
+    /// The rows imaged at the last laying, and the rows of their images, in the same order.
+    sources: Vec<usize>,
+    images: Vec<usize>,
+    /// Every row's position when the images were laid, and the set's generation then.
+    reference: Vec<Vector<D>>,
+    generation: u64,
+    layings: u64,
+    returned: u64,
+}
+
+impl<const D: usize> Mirror<D> {
+    /// Images across `plane` reaching `width` past it (m), laid afresh when a particle has
+    /// moved `skin / 2` (m). Both must be finite, `width > 0` and `skin >= 0`.
+    pub fn new(plane: SymmetryPlane, width: Real, skin: Real) -> Result<Self, BoundaryError> {
+        plane
+            .validate::<D>()
+            .map_err(|e| BoundaryError::Setup { model: "symmetry plane", message: e.to_string() })?;
+        if !(width.is_finite() && width > 0.0) {
+            return Err(setup(format!("the images' reach is {width} m; it must be finite and > 0")));
+        }
+        if !(skin.is_finite() && skin >= 0.0) {
+            return Err(setup(format!("the skin is {skin} m; it must be finite and >= 0")));
+        }
+        Ok(Self {
+            plane,
+            width,
+            skin,
+            halo: None,
+            sources: Vec::new(),
+            images: Vec::new(),
+            reference: Vec::new(),
+            generation: u64::MAX,
+            layings: 0,
+            returned: 0,
+        })
+    }
+
+    /// The plane.
+    pub fn plane(&self) -> SymmetryPlane {
+        self.plane
+    }
+
+    /// Registers the halo field that marks the images (a set must not have one already: a
+    /// distributed run's halo and a symmetry plane do not share it yet) and lays the first
+    /// images. Call it once the parts have registered their fields, so the images carry them.
+    pub fn initialise(&mut self, particles: &mut ParticleSet<D>) -> Result<(), BoundaryError> {
+        if particles.scalar_field(HALO_FIELD).is_some() {
+            return Err(setup(
+                "the particles already hold halo copies (a distributed run); a symmetry plane \
+                              is not supported across ranks yet"
+                    .into(),
+            ));
+        }
+        let halo = particles.add_scalar_field(HALO_FIELD).map_err(|e| setup(e.to_string()))?;
+        self.halo = Some(halo);
+        self.return_crossed(particles);
+        self.lay(particles);
+        Ok(())
+    }
+
+    /// Before a step: brings back the particles that crossed the plane, then refreshes the
+    /// images in place or lays them afresh (module notes).
+    pub fn update(&mut self, particles: &mut ParticleSet<D>) -> Result<(), BoundaryError> {
+        let halo = self.halo.ok_or_else(|| setup("update before initialise".into()))?;
+        self.return_crossed(particles);
+        if particles.generation() != self.generation || self.moved(particles) > 0.5 * self.skin {
+            self.lay(particles);
+            return Ok(());
+        }
+        particles
+            .copy_reflected(&self.sources, &self.images, &self.plane)
+            .map_err(|e| setup(e.to_string()))?;
+        let flag = particles.scalar_mut(halo);
+        self.images.iter().for_each(|&k| flag[k] = 1.0);
+        Ok(())
+    }
+
+    /// How many times the images were laid afresh (the first time included).
+    pub fn layings(&self) -> u64 {
+        self.layings
+    }
+
+    /// How many particles crossed the plane and were brought back as their images.
+    pub fn returned(&self) -> u64 {
+        self.returned
+    }
+
+    /// The images now held.
+    pub fn image_count(&self) -> usize {
+        self.images.len()
+    }
+
+    /// Writes the images' rows and books under `prefix` (the particles themselves, images
+    /// included, are the solver's to save).
+    pub fn save_state(&self, prefix: &str, s: &mut State) {
+        let rows = |r: &[usize]| r.iter().map(|&i| i as u64).collect::<Vec<_>>();
+        s.put_counts(format!("{prefix}.sources"), &rows(&self.sources));
+        s.put_counts(format!("{prefix}.images"), &rows(&self.images));
+        s.put_vectors(format!("{prefix}.reference"), &self.reference);
+        s.put_counts(format!("{prefix}.books"), &[self.generation, self.layings, self.returned]);
+    }
+
+    /// Reads what [`Mirror::save_state`] wrote, for particles restored from the same
+    /// checkpoint (whose halo field is already there).
+    pub fn restore_state(
+        &mut self,
+        prefix: &str,
+        particles: &ParticleSet<D>,
+        s: &State,
+    ) -> Result<(), BoundaryError> {
+        let problem = |key: &str, what: String| setup(format!("checkpoint record `{prefix}.{key}` {what}"));
+        let halo = particles
+            .scalar_field(HALO_FIELD)
+            .ok_or_else(|| problem("images", "has no halo field".into()))?;
+        let n = particles.len();
+        let rows = |key: &str| -> Result<Vec<usize>, BoundaryError> {
+            let r = s.counts(&format!("{prefix}.{key}")).map_err(|e| problem(key, e.to_string()))?;
+            if let Some(&bad) = r.iter().find(|&&i| i >= n as u64) {
+                return Err(problem(key, format!("names row {bad} of a set of {n}")));
+            }
+            Ok(r.iter().map(|&i| i as usize).collect())
+        };
+        let (sources, images) = (rows("sources")?, rows("images")?);
+        if sources.len() != images.len() {
+            return Err(problem(
+                "images",
+                format!("holds {} images of {} sources", images.len(), sources.len()),
+            ));
+        }
+        self.reference = s
+            .vectors::<D>(&format!("{prefix}.reference"), Some(n))
+            .map_err(|e| problem("reference", e.to_string()))?;
+        let books = s.counts_n(&format!("{prefix}.books"), 3).map_err(|e| problem("books", e.to_string()))?;
+        (self.generation, self.layings, self.returned) = (books[0], books[1], books[2]);
+        (self.sources, self.images, self.halo) = (sources, images, Some(halo));
+        Ok(())
+    }
+
+    /// The largest distance a row has moved since the images were laid, m.
+    fn moved(&self, particles: &ParticleSet<D>) -> Real {
+        particles
+            .positions()
+            .iter()
+            .zip(&self.reference)
+            .map(|(x, r)| (x - r).norm_squared())
+            .fold(0.0, Real::max)
+            .sqrt()
+    }
+
+    /// Every particle of the domain (not a wall, not an image) beyond the plane becomes its
+    /// own image.
+    fn return_crossed(&mut self, particles: &mut ParticleSet<D>) {
+        let crossed: Vec<usize> = {
+            let own = particles.owns();
+            (0..particles.len())
+                .filter(|&i| {
+                    own(i)
+                        && particles.kinds()[i] != ParticleKind::Boundary
+                        && self.plane.depth(&particles.positions()[i]) < 0.0
+                })
+                .collect()
+        };
+        for &i in &crossed {
+            particles.reflect_row(i, &self.plane);
+        }
+        self.returned += crossed.len() as u64;
+    }
+
+    /// Drops the images and lays new ones of every particle within `width + skin` of the plane.
+    fn lay(&mut self, particles: &mut ParticleSet<D>) {
+        let Some(halo) = self.halo else { return };
+        let flags: Vec<bool> = particles.scalar(halo).iter().map(|&f| f != 0.0).collect();
+        particles.remove_where(|i| flags[i]);
+        let reach = self.width + self.skin;
+        self.sources =
+            (0..particles.len()).filter(|&i| self.plane.depth(&particles.positions()[i]) < reach).collect();
+        self.images = particles.append_reflected(&self.sources, &self.plane).collect();
+        let flag = particles.scalar_mut(halo);
+        self.images.iter().for_each(|&k| flag[k] = 1.0);
+        self.reference = particles.positions().to_vec();
+        self.generation = particles.generation();
+        self.layings += 1;
+    }
+}
+
+fn setup(message: String) -> BoundaryError {
+    BoundaryError::Setup { model: "symmetry plane", message }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sph_core::NewParticle;
+
+    /// A 2D lattice of fluid, spacing 0.1 m, x in (0, 1), y in (0, 0.5), with a row of walls
+    /// below it; the plane is x = 0.
+    fn block() -> ParticleSet<2> {
+        let mut p = ParticleSet::<2>::new();
+        for j in 0..6 {
+            for i in 0..10 {
+                let kind = if j == 0 { ParticleKind::Boundary } else { ParticleKind::Fluid };
+                p.push(NewParticle {
+                    position: Vector::<2>::new(0.05 + 0.1 * i as Real, -0.05 + 0.1 * j as Real),
+                    velocity: Vector::<2>::new(-0.3 + 0.01 * i as Real, 0.1 * j as Real),
+                    mass: 10.0,
+                    density: 1000.0 + j as Real,
+                    pressure: 100.0 * i as Real,
+                    smoothing_length: 0.13,
+                    kind,
+                });
+            }
+        }
+        p.add_vector_field("verlet_velocity_prev").unwrap();
+        p
+    }
+
+    fn plane() -> SymmetryPlane {
+        SymmetryPlane { axis: 0, at: 0.0, domain_above: true }
+    }
+
+    /// Every image is the reflection of a particle of the set, every particle within the
+    /// reach has one, and the images are halo rows.
+    fn assert_images(p: &ParticleSet<2>, reach: Real) {
+        let own = p.owns();
+        let (x, v) = (p.positions(), p.velocities());
+        let own_near: Vec<usize> = (0..p.len()).filter(|&i| own(i) && x[i][0] < reach).collect();
+        let images: Vec<usize> = (0..p.len()).filter(|&i| !own(i)).collect();
+        assert_eq!(own_near.len(), images.len());
+        for &k in &images {
+            let mirrored = Vector::<2>::new(-x[k][0], x[k][1]);
+            let i = *own_near.iter().find(|&&i| x[i] == mirrored).expect("an image has its particle");
+            assert_eq!(x[k], Vector::<2>::new(-x[i][0], x[i][1]));
+            assert_eq!(v[k], Vector::<2>::new(-v[i][0], v[i][1]));
+            assert_eq!(
+                (p.densities()[k], p.pressures()[k], p.kinds()[k]),
+                (p.densities()[i], p.pressures()[i], p.kinds()[i])
+            );
+        }
+    }
+
+    #[test]
+    fn images_are_laid_refreshed_and_laid_again_when_the_particles_move() {
+        let mut p = block();
+        let mut m = Mirror::<2>::new(plane(), 0.22, 0.1).unwrap();
+        m.initialise(&mut p).unwrap();
+        // x < 0.32: three columns of six rows (walls included).
+        assert_eq!(m.image_count(), 18);
+        assert_images(&p, 0.32);
+        // A small move: refreshed in place, same rows.
+        let generation = p.generation();
+        let v = p.velocities().to_vec();
+        for (x, v) in p.positions_mut().iter_mut().zip(v) {
+            *x += 0.01 * v;
+        }
+        p.densities_mut()[12] = 1234.0;
+        m.update(&mut p).unwrap();
+        assert_eq!((p.generation(), m.layings()), (generation, 1));
+        assert_images(&p, 0.32 + 0.01);
+        // A move past half the skin lays them afresh.
+        p.positions_mut()[13][0] += 0.06;
+        m.update(&mut p).unwrap();
+        assert_eq!(m.layings(), 2);
+        assert_images(&p, 0.32);
+    }
+
+    #[test]
+    fn a_particle_across_the_plane_comes_back_as_its_image() {
+        let mut p = block();
+        let mut m = Mirror::<2>::new(plane(), 0.22, 0.1).unwrap();
+        m.initialise(&mut p).unwrap();
+        let i = 11; // the fluid particle at (0.15, 0.05) of the second row
+        p.positions_mut()[i][0] = -0.02;
+        p.velocities_mut()[i] = Vector::<2>::new(-0.4, 0.2);
+        let prev = p.vector_field("verlet_velocity_prev").unwrap();
+        p.vector_mut(prev)[i] = Vector::<2>::new(-0.32, 0.1);
+        m.update(&mut p).unwrap();
+        assert_eq!(m.returned(), 1);
+        assert_eq!(p.positions()[i], Vector::<2>::new(0.02, 0.05));
+        assert_eq!(p.velocities()[i], Vector::<2>::new(0.4, 0.2));
+        assert_eq!(p.vector(prev)[i], Vector::<2>::new(0.32, 0.1));
+        assert_images(&p, 0.32);
+    }
+
+    #[test]
+    fn a_changed_set_gets_new_images_and_a_resumed_mirror_goes_on_alike() {
+        let mut p = block();
+        let mut m = Mirror::<2>::new(plane(), 0.22, 0.1).unwrap();
+        m.initialise(&mut p).unwrap();
+        let mut s = State::new();
+        m.save_state("mirror", &mut s);
+        let mut q = p.clone();
+        let mut n = Mirror::<2>::new(plane(), 0.22, 0.1).unwrap();
+        n.restore_state("mirror", &q, &s).unwrap();
+        p.remove_where(|i| i == 1);
+        q.remove_where(|i| i == 1);
+        m.update(&mut p).unwrap();
+        n.update(&mut q).unwrap();
+        assert_eq!(m.image_count(), 17);
+        assert_images(&p, 0.32);
+        assert_eq!(p.positions(), q.positions());
+        assert_eq!(p.ids(), q.ids());
+        assert_eq!(p.next_id(), q.next_id());
+        // A checkpoint of another set is refused.
+        let short = block();
+        assert!(Mirror::<2>::new(plane(), 0.22, 0.1).unwrap().restore_state("mirror", &short, &s).is_err());
+    }
+
+    #[test]
+    fn bad_settings_are_refused_with_the_value() {
+        let e = Mirror::<2>::new(plane(), 0.0, 0.1).unwrap_err().to_string();
+        assert!(e.contains("0 m") && e.contains("> 0"), "{e}");
+        let e = Mirror::<2>::new(plane(), 0.2, -1.0).unwrap_err().to_string();
+        assert!(e.contains("-1"), "{e}");
+        let bad = SymmetryPlane { axis: 2, at: 0.0, domain_above: true };
+        assert!(Mirror::<2>::new(bad, 0.2, 0.1).is_err());
+        let mut p = block();
+        p.add_scalar_field(HALO_FIELD).unwrap();
+        let e = Mirror::<2>::new(plane(), 0.2, 0.1).unwrap().initialise(&mut p).unwrap_err().to_string();
+        assert!(e.contains("ranks"), "{e}");
+    }
+}
