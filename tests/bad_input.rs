@@ -470,3 +470,28 @@ fn refinement_and_shifting_fields_are_checked() {
         assert_names(&refused(&with(text)), parts);
     }
 }
+
+#[test]
+fn symmetry_plane_fields_are_checked() {
+    let text = std::fs::read_to_string(common::root().join("cases/wigley_fn025_3d.ron")).unwrap();
+    Case::from_ron(&text).unwrap();
+    let plane = "symmetry_plane: Some(TankFace(axis: 1, side: Low)),";
+    assert!(text.contains(plane));
+    // A horizontal face: gravity would not lie in the plane.
+    let t = text.replace(plane, "symmetry_plane: Some(TankFace(axis: 2, side: Low)),");
+    assert_names(&refused(&t), &["geometry.symmetry_plane.axis", "2", "vertical face"]);
+    // The face behind the inlet has no wall to replace.
+    let t = text.replace(plane, "symmetry_plane: Some(TankFace(axis: 0, side: Low)),");
+    assert_names(&refused(&t), &["geometry.symmetry_plane", "open_boundaries[0]"]);
+    let t = text.replace(plane, "symmetry_plane: Some(TankFace(axis: 1, side: Middle)),");
+    assert_names(&refused(&t), &["Middle"]);
+    // Splitting would split an image.
+    let t = text.replace(
+        "force_coefficients:",
+        "refinement: Some((pattern: Square, regions: [Box(min: [1.0, 0.0, 0.2], max: [4.0, 0.3, 0.6], level: 1)])),\n    force_coefficients:",
+    );
+    assert_names(&refused(&t), &["refinement", "symmetry plane"]);
+    // Gravity with a component across the plane.
+    let t = text.replace("gravity: [0.0, 0.0, -9.81]", "gravity: [0.0, -1.0, -9.81]");
+    assert_names(&refused(&t), &["gravity", "vertical"]);
+}

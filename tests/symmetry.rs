@@ -19,7 +19,7 @@ const A: Real = 0.05715;
 /// The dam break of cases/dam_break_2d.ron with its column (2a wide, 2a high) in the middle
 /// of a tank 16a wide, at dp = a/16, with wall model `boundary`: whole, or its right half
 /// with the centre line x = 0 a symmetry plane (`Plane`) or a wall (`Wall`).
-fn case(half: Option<&str>, boundary: &str) -> Case {
+fn case(half: Option<&str>, boundary: &str, integrator: &str) -> Case {
     let dp = A / 16.0;
     let (tank_min, block_min) = match half {
         None => (-8.0 * A, -A),
@@ -29,6 +29,7 @@ fn case(half: Option<&str>, boundary: &str) -> Case {
     let sets = [
         ("dp", format!("{dp}")),
         ("boundary", boundary.to_string()),
+        ("integrator", integrator.to_string()),
         ("front", "None".into()),
         ("validation", "None".into()),
         ("gauges", "[]".into()),
@@ -103,7 +104,7 @@ fn halves(whole: &Snapshot, axis: usize) -> (Snapshot, Snapshot) {
 }
 
 /// Asserts the half run is the whole run's half to ten times the whole run's own asymmetry
-/// (and 1e-9 dp); returns the RMS distance, m.
+/// (and 1e-12 dp); returns the RMS distance, m.
 fn assert_half_of_whole(name: &str, half: &Snapshot, whole: &Snapshot, axis: usize, dp: Real) -> Real {
     let (right, left) = halves(whole, axis);
     assert_eq!(half.len(), right.len(), "{name}: the half holds half the particles");
@@ -117,7 +118,7 @@ fn assert_half_of_whole(name: &str, half: &Snapshot, whole: &Snapshot, axis: usi
         rms_lr / dp,
         worst_lr / dp
     );
-    let (bound, bound_worst) = ((10.0 * rms_lr).max(1e-9 * dp), (10.0 * worst_lr).max(1e-9 * dp));
+    let (bound, bound_worst) = ((10.0 * rms_lr).max(1e-12 * dp), (10.0 * worst_lr).max(1e-12 * dp));
     assert!(rms <= bound, "{name}: RMS distance {:.3e} dp, bound {:.3e} dp", rms / dp, bound / dp);
     assert!(worst <= bound_worst, "{name}: largest distance {:.3e} dp", worst / dp);
     assert!((front_half - front_whole).abs() <= bound_worst, "{name}: fronts {front_half} and {front_whole}");
@@ -127,14 +128,19 @@ fn assert_half_of_whole(name: &str, half: &Snapshot, whole: &Snapshot, axis: usi
 /// The half dam break with a symmetry plane at its centre line is the whole run's right half:
 /// after 0.15 s (the front has run 3.5 a from the column) every particle is where the same
 /// particle of the whole run is, for a dynamic wall (DBC) and for Adami's wall (whose walls
-/// read their neighbours' neighbourhoods, so the images reach twice the support).
+/// read their neighbours' neighbourhoods, so the images reach twice the support), with the
+/// Verlet integrator, and for DBC with the symplectic one (whose half step moves the images
+/// by their own rates, so they reach twice the support too).
 ///
 /// The bound: the images are exact reflections, so the half and the whole differ by
 /// round-off alone, amplified by the flow. The whole run's own asymmetry (its left half
 /// mirrored onto its right, which differ only in the order of their sums) measures that
-/// growth; the half may differ from the whole by at most ten times as much (and 1e-9 dp,
+/// growth; the half may differ from the whole by at most ten times as much (and 1e-12 dp,
 /// where the whole happens to stay symmetric to the bit). Measured: 1.3e-11 dp RMS against
-/// the whole's own 1.3e-11 dp (DBC), 1.1e-11 against 1.1e-11 (Adami). An image one step
+/// the whole's own 1.3e-11 dp (DBC), 1.1e-11 against 1.1e-11 (Adami), 9.2e-12 against
+/// 1.1e-11 (DBC, symplectic); in 3D 1.9e-14 against 1.8e-14. Images reaching two supports
+/// instead of three with mDBC and the symplectic integrator gave 1.0e-11 dp in 3D, which
+/// this bound refuses. An image one step
 /// stale, a velocity not reflected, an image missing near a corner or a wall at the plane
 /// all move particles by a fraction of dp: a wall at the centre line, checked last, puts them
 /// 0.79 dp RMS from the whole run.
@@ -142,16 +148,18 @@ fn assert_half_of_whole(name: &str, half: &Snapshot, whole: &Snapshot, axis: usi
 fn a_half_dam_break_with_a_symmetry_plane_is_the_half_of_the_whole() {
     let t_end = 0.15;
     let dp = A / 16.0;
-    for boundary in ["Dynamic", "Adami"] {
-        let (whole, none) = run::<2>(&case(None, boundary), t_end);
-        let (half, images) = run::<2>(&case(Some("Plane"), boundary), t_end);
+    let verlet = "Verlet(corrector_every: 40)";
+    for (boundary, integrator) in [("Dynamic", verlet), ("Adami", verlet), ("Dynamic", "Symplectic")] {
+        let (whole, none) = run::<2>(&case(None, boundary, integrator), t_end);
+        let (half, images) = run::<2>(&case(Some("Plane"), boundary, integrator), t_end);
         assert_eq!(none, 0);
-        assert!(images > 0, "{boundary}: no images");
-        assert_half_of_whole(boundary, &half, &whole, 0, dp);
+        let name = format!("{boundary}, {integrator}");
+        assert!(images > 0, "{name}: no images");
+        assert_half_of_whole(&name, &half, &whole, 0, dp);
     }
     // A wall at the centre line is not a symmetry plane: the same measure sees its boundary layer.
-    let (whole, _) = run::<2>(&case(None, "Dynamic"), t_end);
-    let (walled, _) = run::<2>(&case(Some("Wall"), "Dynamic"), t_end);
+    let (whole, _) = run::<2>(&case(None, "Dynamic", verlet), t_end);
+    let (walled, _) = run::<2>(&case(Some("Wall"), "Dynamic", verlet), t_end);
     let (right, _) = halves(&whole, 0);
     let (rms, ..) = compare(&walled, &right);
     eprintln!("a wall at the centre line: RMS {:.3} dp from the whole run", rms / dp);

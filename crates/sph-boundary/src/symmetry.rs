@@ -118,6 +118,11 @@ impl<const D: usize> Mirror<D> {
         self.returned
     }
 
+    /// How far past the plane the images are laid, m: the reach and the skin.
+    pub fn reach(&self) -> Real {
+        self.width + self.skin
+    }
+
     /// The images now held.
     pub fn image_count(&self) -> usize {
         self.images.len()

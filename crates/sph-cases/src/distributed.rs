@@ -23,7 +23,7 @@
 //! without clashing with another's).
 
 use crate::build;
-use crate::case::{BoundaryName, Case};
+use crate::case::{BoundaryName, Case, IntegratorConfig};
 use crate::run::{
     checkpoint_dir, checkpoints_of, observers, particle_series, rank_suffix, resumed_case, resumed_options,
     save_particle_series, save_run, state_error, Checkpointer, Ending, Findings, ObserverSet, ResumeOptions,
@@ -83,19 +83,27 @@ pub fn halo_width<const D: usize>(case: &Case, particles: &ParticleSet<D>) -> Re
 }
 
 /// How far past a plane a particle must see for the pair sums of this case, m: the kernel's
-/// support, twice it where a step reads a neighbour's own neighbourhood (mDBC and Adami walls,
-/// shifting), and for mDBC the longest mirror vector on top. A distributed run's halo
-/// ([`halo_width`]) reaches further still near open boundaries; a symmetry plane's images
-/// reach this far (a buffer particle's zone mirror lies across the zone's plane, at the same
-/// distance from a symmetry plane).
+/// support, one support more where a step reads a neighbour's own neighbourhood (mDBC and
+/// Adami walls take their state from the fluid around them, shifting moves a particle by its
+/// neighbours' updated positions), one more where the step moves the particles by their own
+/// rates before it sums again (the symplectic integrator's half step: a copy within reach must
+/// have whole neighbourhoods of its own), and for mDBC the longest mirror vector on top. A
+/// distributed run's halo ([`halo_width`]) reaches further still near open boundaries.
 pub fn pair_reach<const D: usize>(case: &Case, particles: &ParticleSet<D>) -> Real {
-    let support = case.kernel.support() * case.h();
-    let second = matches!(case.boundary, BoundaryName::Mdbc | BoundaryName::Adami) || case.shifting.is_some();
     let mirror = match (case.boundary, particles.vector_field("wall_normal")) {
         (BoundaryName::Mdbc, Some(h)) => particles.vector(h).iter().map(|m| m.norm()).fold(0.0, Real::max),
         _ => 0.0,
     };
-    support * if second { 2.0 } else { 1.0 } + mirror
+    pair_reach_without_mirrors(case) + mirror
+}
+
+/// [`pair_reach`] less mDBC's mirror vectors: one, two or three supports (same rules).
+pub fn pair_reach_without_mirrors(case: &Case) -> Real {
+    let support = case.kernel.support() * case.h();
+    let neighbourhoods =
+        matches!(case.boundary, BoundaryName::Mdbc | BoundaryName::Adami) || case.shifting.is_some();
+    let stages = matches!(case.integrator, IntegratorConfig::Symplectic);
+    support * (1 + neighbourhoods as usize + stages as usize) as Real
 }
 
 /// Refuses what a distributed run cannot run right yet, naming the field: refinement

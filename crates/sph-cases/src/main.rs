@@ -530,6 +530,9 @@ fn print_report(r: &sph_cases::run::RunReport) {
         "particles: {} fluid + {} wall ({} layers{refined}), h = {:.4e} m, c0 = {:.3} m/s, equivalent viscosity {:.3e} m^2/s",
         r.info.fluid, r.info.boundary, r.info.wall_layers, r.info.h, r.info.c0, r.info.nu_equivalent
     );
+    if let Some((n, reach)) = r.info.images {
+        say!("symmetry plane: {n} mirror images at the start, laid {reach:.4e} m past the plane (not counted above)");
+    }
     say!("steps: {}, simulated {:.4} s in {:.2} s wall-clock", r.steps, r.time, r.wall_seconds);
     print_findings(&sph_cases::run::Findings {
         front: r.front.clone(),

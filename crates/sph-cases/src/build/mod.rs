@@ -49,6 +49,9 @@ pub struct BuildInfo {
     pub c0: Real,
     /// Kinematic viscosity the viscosity model amounts to, m^2/s.
     pub nu_equivalent: Real,
+    /// A symmetry plane's mirror images at the start, and how far past the plane they reach
+    /// (m); `None` without a plane.
+    pub images: Option<(usize, Real)>,
 }
 
 /// The equation of state of the case.
@@ -427,20 +430,32 @@ pub fn solver<const D: usize>(case: &Case) -> Result<(Solver<D>, BuildInfo), Cas
         h: case.h(),
         c0,
         nu_equivalent,
+        images: solver.symmetry().map(|m| (m.image_count(), m.reach())),
     };
     drop(own);
     Ok((solver, info))
 }
 
 /// The mirror images of a case's symmetry plane: reaching as far past it as the pair sums
-/// need ([`crate::distributed::pair_reach`]: the support, twice it where a step reads a
-/// neighbour's own neighbourhood, and mDBC's longest mirror vector), laid afresh when a
-/// particle has moved half a skin of a quarter support.
+/// need ([`crate::distributed::pair_reach_without_mirrors`]: one to three supports), and
+/// for mDBC as far again as a wall particle's ghost node lies toward the plane from the wall
+/// (a wall image within the support of the fluid reads the fluid around its node), laid
+/// afresh when a particle has moved half a skin of a quarter support.
 fn mirror<const D: usize>(case: &Case, particles: &ParticleSet<D>) -> Result<Option<Mirror<D>>, CaseError> {
     let Some(plane) = case.symmetry_plane() else { return Ok(None) };
-    let skin = 0.25 * case.kernel.support() * case.h();
-    let width = crate::distributed::pair_reach(case, particles);
-    Mirror::new(plane, width, skin).map(Some).map_err(|e| {
+    let support = case.kernel.support() * case.h();
+    let reach = crate::distributed::pair_reach_without_mirrors(case);
+    let toward = match (case.boundary, particles.vector_field(WALL_NORMAL)) {
+        (BoundaryName::Mdbc, Some(h)) => (0..particles.len())
+            .filter(|&i| plane.depth(&particles.positions()[i]) < reach)
+            .map(|i| {
+                let node = particles.positions()[i] + particles.vector(h)[i];
+                (plane.depth(&particles.positions()[i]) - plane.depth(&node)).max(0.0)
+            })
+            .fold(0.0, Real::max),
+        _ => 0.0,
+    };
+    Mirror::new(plane, reach + toward, 0.25 * support).map(Some).map_err(|e| {
         CaseError::invalid(
             "geometry.symmetry_plane",
             format!("{:?}", case.geometry.symmetry_plane),

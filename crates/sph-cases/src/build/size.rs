@@ -117,10 +117,9 @@ fn image_bound<const D: usize>(case: &Case) -> Option<u64> {
     let Some(plane) = case.symmetry_plane() else { return Some(0) };
     let g = &case.geometry;
     let support = case.kernel.support() * case.h();
-    let second = matches!(case.boundary, BoundaryName::Mdbc | BoundaryName::Adami) || case.shifting.is_some();
     let layers = case.wall_layers() as Real;
     let mirror = if case.boundary == BoundaryName::Mdbc { (2.0 * layers - 1.0) * case.dp } else { 0.0 };
-    let depth = support * if second { 2.0 } else { 1.0 } + mirror + 0.25 * support;
+    let depth = crate::distributed::pair_reach_without_mirrors(case) + mirror + 0.25 * support;
     let reach = layers * case.dp;
     let (mut lo, mut hi) = (to_vector::<D>(&g.tank_min), to_vector::<D>(&g.tank_max));
     for k in (0..D).filter(|&k| k != plane.axis) {
