@@ -23,7 +23,7 @@
 //! without clashing with another's).
 
 use crate::build;
-use crate::case::{BoundaryName, Case, IntegratorConfig};
+use crate::case::{BoundaryName, Case};
 use crate::run::{
     checkpoint_dir, checkpoints_of, observers, particle_series, rank_suffix, resumed_case, resumed_options,
     save_particle_series, save_run, state_error, Checkpointer, Ending, Findings, ObserverSet, ResumeOptions,
@@ -94,16 +94,7 @@ pub fn pair_reach<const D: usize>(case: &Case, particles: &ParticleSet<D>) -> Re
         (BoundaryName::Mdbc, Some(h)) => particles.vector(h).iter().map(|m| m.norm()).fold(0.0, Real::max),
         _ => 0.0,
     };
-    pair_reach_without_mirrors(case) + mirror
-}
-
-/// [`pair_reach`] less mDBC's mirror vectors: one, two or three supports (same rules).
-pub fn pair_reach_without_mirrors(case: &Case) -> Real {
-    let support = case.kernel.support() * case.h();
-    let neighbourhoods =
-        matches!(case.boundary, BoundaryName::Mdbc | BoundaryName::Adami) || case.shifting.is_some();
-    let stages = matches!(case.integrator, IntegratorConfig::Symplectic);
-    support * (1 + neighbourhoods as usize + stages as usize) as Real
+    case.pair_reach_without_mirrors() + mirror
 }
 
 /// Refuses what a distributed run cannot run right yet, naming the field: refinement

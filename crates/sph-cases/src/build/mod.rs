@@ -437,14 +437,14 @@ pub fn solver<const D: usize>(case: &Case) -> Result<(Solver<D>, BuildInfo), Cas
 }
 
 /// The mirror images of a case's symmetry plane: reaching as far past it as the pair sums
-/// need ([`crate::distributed::pair_reach_without_mirrors`]: one to three supports), and
+/// need ([`Case::pair_reach_without_mirrors`]: one to three supports), and
 /// for mDBC as far again as a wall particle's ghost node lies toward the plane from the wall
 /// (a wall image within the support of the fluid reads the fluid around its node), laid
 /// afresh when a particle has moved half a skin of a quarter support.
 fn mirror<const D: usize>(case: &Case, particles: &ParticleSet<D>) -> Result<Option<Mirror<D>>, CaseError> {
     let Some(plane) = case.symmetry_plane() else { return Ok(None) };
     let support = case.kernel.support() * case.h();
-    let reach = crate::distributed::pair_reach_without_mirrors(case);
+    let reach = case.pair_reach_without_mirrors();
     let toward = match (case.boundary, particles.vector_field(WALL_NORMAL)) {
         (BoundaryName::Mdbc, Some(h)) => (0..particles.len())
             .filter(|&i| plane.depth(&particles.positions()[i]) < reach)

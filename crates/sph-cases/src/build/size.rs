@@ -110,7 +110,7 @@ pub fn count<const D: usize>(case: &Case) -> Result<ParticleCount, CaseError> {
 }
 
 /// The lattice points of the slab a symmetry plane's images fill: as deep as their reach (the
-/// pair sums' reach, `crate::distributed::pair_reach`, with mDBC's mirror vectors at their
+/// pair sums' reach, `Case::pair_reach_without_mirrors`, with mDBC's mirror vectors at their
 /// longest across the wall layers, 2 layers - 1 spacings) and the skin, across the tank and
 /// its walls. An upper bound: the slab's points in air hold no particle.
 fn image_bound<const D: usize>(case: &Case) -> Option<u64> {
@@ -119,7 +119,7 @@ fn image_bound<const D: usize>(case: &Case) -> Option<u64> {
     let support = case.kernel.support() * case.h();
     let layers = case.wall_layers() as Real;
     let mirror = if case.boundary == BoundaryName::Mdbc { (2.0 * layers - 1.0) * case.dp } else { 0.0 };
-    let depth = crate::distributed::pair_reach_without_mirrors(case) + mirror + 0.25 * support;
+    let depth = case.pair_reach_without_mirrors() + mirror + 0.25 * support;
     let reach = layers * case.dp;
     let (mut lo, mut hi) = (to_vector::<D>(&g.tank_min), to_vector::<D>(&g.tank_max));
     for k in (0..D).filter(|&k| k != plane.axis) {

@@ -75,6 +75,17 @@ impl Case {
         zone.normal.iter().position(|&c| c != 0.0).unwrap_or(0)
     }
 
+    /// `crate::distributed::pair_reach` less mDBC's mirror vectors, m: one support, one more
+    /// where a step reads a neighbour's own neighbourhood (mDBC and Adami walls, shifting),
+    /// one more with the symplectic integrator (its half step moves copies by their own rates).
+    pub fn pair_reach_without_mirrors(&self) -> Real {
+        let support = self.kernel.support() * self.h();
+        let neighbourhoods = matches!(self.boundary, super::BoundaryName::Mdbc | super::BoundaryName::Adami)
+            || self.shifting.is_some();
+        let stages = matches!(self.integrator, super::IntegratorConfig::Symplectic);
+        support * (1 + neighbourhoods as usize + stages as usize) as Real
+    }
+
     /// The case's symmetry plane (`geometry.symmetry_plane`), with the tank on its domain side.
     pub fn symmetry_plane(&self) -> Option<sph_core::SymmetryPlane> {
         let face = self.geometry.symmetry_plane?;
