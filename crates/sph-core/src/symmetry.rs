@@ -57,6 +57,17 @@ impl SymmetryPlane {
         v[self.axis] = -v[self.axis];
         v
     }
+
+    /// The mirror image of a value of the extra vector field `name`: as a point where the
+    /// field holds points ([`is_point_field`]), as a vector otherwise.
+    #[inline]
+    pub fn reflect_field<const D: usize>(&self, name: &str, v: Vector<D>) -> Vector<D> {
+        if is_point_field(name) {
+            self.reflect_point(v)
+        } else {
+            self.reflect_vector(v)
+        }
+    }
 }
 
 /// Whether the extra vector field `name` holds points (reflected as points), not vectors: by

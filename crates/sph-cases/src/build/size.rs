@@ -112,7 +112,9 @@ pub fn count<const D: usize>(case: &Case) -> Result<ParticleCount, CaseError> {
 /// The lattice points of the slab a symmetry plane's images fill: as deep as their reach (the
 /// pair sums' reach, `Case::pair_reach_without_mirrors`, with mDBC's mirror vectors at their
 /// longest across the wall layers, 2 layers - 1 spacings) and the skin, across the tank and
-/// its walls. An upper bound: the slab's points in air hold no particle.
+/// its walls. An upper bound: the slab's points in air hold no particle, and the mDBC term
+/// bounds the ghost-node term of `build::mirror` (which takes the wall's actual mirror
+/// vectors toward the plane) by the longest one the layers allow.
 fn image_bound<const D: usize>(case: &Case) -> Option<u64> {
     let Some(plane) = case.symmetry_plane() else { return Some(0) };
     let g = &case.geometry;

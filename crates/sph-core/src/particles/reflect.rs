@@ -2,7 +2,7 @@
 //! refreshed in place over the rows that hold them.
 
 use super::ParticleSet;
-use crate::symmetry::{is_point_field, SymmetryPlane};
+use crate::symmetry::SymmetryPlane;
 use crate::{CoreError, Result};
 
 impl<const D: usize> ParticleSet<D> {
@@ -27,9 +27,7 @@ impl<const D: usize> ParticleSet<D> {
                 c.push(c[i]);
             }
             for (name, c) in &mut self.vectors {
-                let v =
-                    if is_point_field(name) { plane.reflect_point(c[i]) } else { plane.reflect_vector(c[i]) };
-                c.push(v);
+                c.push(plane.reflect_field(name, c[i]));
             }
         }
         if !rows.is_empty() {
@@ -65,8 +63,7 @@ impl<const D: usize> ParticleSet<D> {
                 c[k] = c[i];
             }
             for (name, c) in &mut self.vectors {
-                c[k] =
-                    if is_point_field(name) { plane.reflect_point(c[i]) } else { plane.reflect_vector(c[i]) };
+                c[k] = plane.reflect_field(name, c[i]);
             }
         }
         Ok(())
@@ -79,7 +76,7 @@ impl<const D: usize> ParticleSet<D> {
         self.position[i] = plane.reflect_point(self.position[i]);
         self.velocity[i] = plane.reflect_vector(self.velocity[i]);
         for (name, c) in &mut self.vectors {
-            c[i] = if is_point_field(name) { plane.reflect_point(c[i]) } else { plane.reflect_vector(c[i]) };
+            c[i] = plane.reflect_field(name, c[i]);
         }
     }
 }
