@@ -317,3 +317,42 @@ fn a_distributed_run_resumes_from_its_checkpoints_as_if_never_stopped() {
         assert_eq!(x.unwrap(), y.unwrap(), "{file}");
     }
 }
+
+/// An output that cannot be written on one rank stops every rank with an error, at the same
+/// point, instead of leaving the others waiting for it (an MPI job would hang there, each
+/// rank in a different collective). First rank 1's piece of the third snapshot is made
+/// unwritable (a folder of that name), then rank 0's `.pvtu` that lists it. The failing rank
+/// names the file, the other names the failing rank, and what was written before stays.
+#[test]
+fn an_output_that_fails_on_one_rank_stops_every_rank() {
+    let case = common::case_with("dam_break_2d.ron", &[("output_interval", "0.002")]);
+    let cases = common::root().join("cases");
+    for (name, blocked, failing) in
+        [("fail-piece", "particles_00002_1.vtu", 1), ("fail-list", "particles_00002.pvtu", 0)]
+    {
+        let opts =
+            sph_cases::run::RunOptions { max_steps: Some(2000), write_vtk: true, ..common::options(name) };
+        let vtk = opts.out_dir.join("vtk");
+        std::fs::create_dir_all(vtk.join(blocked)).unwrap();
+        let results = threads(2, |comm| sph_cases::distributed::run::<2, _>(&case, &cases, &opts, comm));
+        for (rank, r) in results.iter().enumerate() {
+            let e = r.as_ref().expect_err("every rank stops with an error");
+            if rank == failing {
+                assert!(e.to_string().contains(blocked), "rank {rank}: {e}");
+            } else {
+                assert!(
+                    matches!(e, sph_cases::CaseError::RankFailed { rank, .. } if *rank == failing),
+                    "rank {rank}: {e}"
+                );
+            }
+        }
+        // The snapshots before and the diagnostics rows up to the failure are on disk.
+        for k in 0..2 {
+            for piece in [format!("particles_0000{k}_0.vtu"), format!("particles_0000{k}_1.vtu")] {
+                assert!(vtk.join(&piece).is_file(), "{name}: {piece}");
+            }
+        }
+        let rows = std::fs::read_to_string(opts.out_dir.join("diagnostics.csv")).unwrap().lines().count();
+        assert!(rows > 2, "{name}: {rows} lines of diagnostics.csv");
+    }
+}

@@ -26,6 +26,12 @@ fn mpirun(file: &str, sets: &[(&str, &str)], out: &Path) {
 
 /// As [`mpirun`], with the further options `more` of `sph-cases run`.
 fn mpirun_with(file: &str, sets: &[(&str, &str)], out: &Path, more: &[&str]) {
+    let status = mpirun_command(file, sets, out, more).status().expect("mpirun starts (Open MPI installed)");
+    assert!(status.success(), "mpirun -n 2 sph-cases run {file}: {status}");
+}
+
+/// The command `mpirun -n 2 sph-cases run cases/{file}` with `sets` and the options `more`.
+fn mpirun_command(file: &str, sets: &[(&str, &str)], out: &Path, more: &[&str]) -> Command {
     let mut cmd = Command::new("mpirun");
     cmd.args(["--allow-run-as-root", "--oversubscribe", "-n", "2"])
         .arg(env!("CARGO_BIN_EXE_sph-cases"))
@@ -37,8 +43,7 @@ fn mpirun_with(file: &str, sets: &[(&str, &str)], out: &Path, more: &[&str]) {
     for (k, v) in sets {
         cmd.args(["--set", &format!("{k}={v}")]);
     }
-    let status = cmd.status().expect("mpirun starts (Open MPI installed)");
-    assert!(status.success(), "mpirun -n 2 sph-cases run {file}: {status}");
+    cmd
 }
 
 /// `mpirun -n 2` on `cases/{file}` with `sets` against the same case stepped in this
@@ -120,4 +125,33 @@ fn two_mpi_processes_resume_from_their_checkpoints() {
         assert!(again.get(id) == Some(row), "id {id}: {row:?} against {:?}", again.get(id));
     }
     assert_eq!(forces, std::fs::read_to_string(out.join("forces.csv")).unwrap(), "forces.csv");
+}
+
+/// A snapshot piece that one process cannot write ends the job with an error from each
+/// process, instead of leaving the other waiting for it (rank 1's piece of the third snapshot
+/// is made a folder). tests/distributed.rs checks the same on thread ranks.
+#[test]
+fn an_output_that_fails_on_one_process_ends_the_job() {
+    let out = common::out_dir("mpi_run-fail-piece");
+    std::fs::create_dir_all(out.join("vtk").join("particles_00002_1.vtu")).unwrap();
+    let log = out.with_extension("stderr");
+    let mut cmd = mpirun_command("dam_break_2d.ron", &[("output_interval", "0.002")], &out, &[]);
+    cmd.stdout(std::process::Stdio::null()).stderr(std::fs::File::create(&log).unwrap());
+    let mut child = cmd.spawn().expect("mpirun starts (Open MPI installed)");
+    // The run fails near step 75 of 200, a second or two in; a hang would never end.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(300);
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("mpirun -n 2 still running after 300 s: a rank waits for the one that failed");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(200));
+    };
+    let said = std::fs::read_to_string(&log).unwrap();
+    assert!(!status.success(), "the job reports the failure: {status}\n{said}");
+    assert!(said.contains("rank 1:") && said.contains("particles_00002_1.vtu"), "{said}");
+    assert!(said.contains("rank 0:") && said.contains("rank 1 failed while"), "{said}");
 }

@@ -177,6 +177,9 @@ const fn load_words(d: usize) -> usize {
 struct Measures<'a, const D: usize> {
     schedule: Option<Schedule<'a, D>>,
     state: Gathered<D>,
+    /// A failure of this rank's observers (or of its gather) not yet told to the others: the
+    /// next step's sums carry it.
+    failed: Option<CaseError>,
 }
 
 impl<'a, const D: usize> Measures<'a, D> {
@@ -211,17 +214,21 @@ impl<'a, const D: usize> Measures<'a, D> {
             }
             None => None,
         };
-        Ok(Self { schedule, state })
+        Ok(Self { schedule, state, failed: None })
     }
 
     /// After every step, on every rank: the sums, a gather when an observer is due, and on
     /// rank 0 the observers.
-    /// `flags` are this rank's (interrupted, checkpoint due), 0 or 1; returns whether any
-    /// rank's is set, in the same order.
+    /// `flags` are this rank's (interrupted, checkpoint due); returns whether any rank's is
+    /// set, in the same order. `written` is this rank's output of the step: when it or an
+    /// earlier observation failed on any rank, every rank stops here with an error (the
+    /// failing rank with its own), so none waits for the others forever. An observer that
+    /// fails now is told to the others at the next step, or by [`Measures::finish`].
     fn after_step<C: Communicator + 'static>(
         &mut self,
         d: &mut Distributed<D, C>,
         flags: [bool; 2],
+        written: Result<(), CaseError>,
     ) -> Result<[bool; 2], CaseError> {
         let s = d.solver();
         let due = self.schedule.as_ref().is_some_and(|sc| sc.any_due(s.time()));
@@ -241,12 +248,22 @@ impl<'a, const D: usize> Measures<'a, D> {
             x.extend(l.moment);
         }
         let (time, steps, last_dt) = (s.time(), s.steps(), s.last_dt());
+        let ((rank, ranks), failed_here) = (d.rank(), written.is_err() || self.failed.is_some());
+        x.extend((0..ranks).map(|r| flag(r == rank && failed_here)));
         let sums = d.sum(&x);
+        let (sums, failed) = sums.split_at(sums.len() - ranks);
+        if let Some(r) = failed.iter().position(|&f| f > 0.0) {
+            let doing =
+                || CaseError::RankFailed { rank: r, doing: format!("writing its output near step {steps}") };
+            return Err(written.err().or_else(|| self.failed.take()).unwrap_or_else(doing));
+        }
         let any = [sums[0] > 0.0, sums[1] > 0.0];
         let sums = &sums[2..];
         if sums[0] > 0.0 {
-            if let Some(p) = d.gather()? {
-                self.state.particles = p;
+            match d.gather() {
+                Ok(Some(p)) => self.state.particles = p,
+                Ok(None) => {}
+                Err(e) => self.failed = Some(e.into()),
             }
         }
         let st = &mut self.state;
@@ -265,8 +282,10 @@ impl<'a, const D: usize> Measures<'a, D> {
                 l.moment.copy_from_slice(&w[3 * D..]);
             }
         }
-        if let Some(sc) = &mut self.schedule {
-            sc.after_step(&self.state)?;
+        if let (Some(sc), None) = (&mut self.schedule, &self.failed) {
+            if let Err(e) = sc.after_step(&self.state) {
+                self.failed = Some(e);
+            }
         }
         Ok(any)
     }
@@ -279,20 +298,46 @@ impl<'a, const D: usize> Measures<'a, D> {
         }
     }
 
-    /// The last observations and the observers' closing work (every rank calls it).
+    /// The last observations and the observers' closing work (every rank calls it; every
+    /// rank learns whether it failed on any).
     fn finish<C: Communicator + 'static>(
         self,
         d: &mut Distributed<D, C>,
         ending: Ending,
     ) -> Result<Findings, CaseError> {
         let mut state = self.state;
-        if let Some(p) = d.gather()? {
-            state.particles = p;
-        }
-        match self.schedule {
-            Some(sc) => sc.finish(&state, ending),
-            None => Ok(Findings::default()),
-        }
+        let local = match (d.gather(), self.failed) {
+            (Err(e), _) => Err(e.into()),
+            (Ok(_), Some(e)) => Err(e),
+            (Ok(p), None) => {
+                if let Some(p) = p {
+                    state.particles = p;
+                }
+                match self.schedule {
+                    Some(sc) => sc.finish(&state, ending),
+                    None => Ok(Findings::default()),
+                }
+            }
+        };
+        agree(d, local, "finishing its measures")
+    }
+}
+
+/// Every rank learns whether `local` failed on any rank (one sum over the ranks), so none
+/// waits for the others forever: a rank that failed keeps its own error, the others stop
+/// with [`CaseError::RankFailed`], which names the lowest rank that failed and `doing`.
+fn agree<T, const D: usize, C: Communicator + 'static>(
+    d: &mut Distributed<D, C>,
+    local: Result<T, CaseError>,
+    doing: &str,
+) -> Result<T, CaseError> {
+    let (rank, ranks) = d.rank();
+    let failed: Vec<Real> = (0..ranks).map(|r| if r == rank && local.is_err() { 1.0 } else { 0.0 }).collect();
+    let failed = d.sum(&failed);
+    match (local, failed.iter().position(|&f| f > 0.0)) {
+        (Err(e), _) => Err(e),
+        (Ok(_), Some(r)) => Err(CaseError::RankFailed { rank: r, doing: doing.to_string() }),
+        (Ok(v), None) => Ok(v),
     }
 }
 
@@ -366,7 +411,9 @@ fn decomposition<const D: usize>(case: &Case, particles: &ParticleSet<D>) -> Dec
     }
 }
 
-/// A distributed run, fresh or from a checkpoint, to its end.
+/// A distributed run, fresh or from a checkpoint, to its end. Whatever fails on one rank (its
+/// step, its output, its measures, its checkpoint) stops every rank at the same point
+/// ([`agree`]), so no rank waits forever for one that has gone.
 fn drive<const D: usize, C: Communicator + 'static>(
     case: &Case,
     case_dir: &Path,
@@ -375,30 +422,14 @@ fn drive<const D: usize, C: Communicator + 'static>(
     resume: Option<&State>,
 ) -> Result<DistributedReport, CaseError> {
     check_supported(case)?;
-    let (rank, ranks) = (comm.rank(), comm.size());
+    let ranks = comm.size();
     let (solver, _) = build::solver::<D>(case)?;
     let options = decomposition(case, solver.particles());
-    let dir = &opts.out_dir;
     let (mut d, start) = match resume {
-        None => {
-            let mut d = Distributed::new(comm, solver, options)?;
-            if rank == 0 {
-                std::fs::create_dir_all(dir.join("vtk")).map_err(|e| CaseError::output(dir, e))?;
-                let case_path = dir.join("case.ron");
-                std::fs::write(&case_path, case.to_ron()?).map_err(|e| CaseError::output(&case_path, e))?;
-            }
-            // Every rank waits until rank 0 has made the folders.
-            d.sum(&[0.0]);
-            (d, Start::Fresh)
-        }
+        None => (Distributed::new(comm, solver, options)?, Start::Fresh),
         Some(s) => (Distributed::resume(comm, solver, options, s)?, Start::Resume(s)),
     };
-    let mut books = Books::create(opts, rank, start)?;
-    if resume.is_none() {
-        books.write(&mut d, case, opts)?;
-    }
-    let mut measures = Measures::create(case, case_dir, opts, &mut d, start)?;
-    let mut checkpoints = Checkpointer::new(opts.checkpoint, dir, resume, d.solver().time())?.for_rank(rank);
+    let (mut books, mut measures, mut checkpoints) = start_up(case, case_dir, opts, &mut d, start)?;
     let clock = match resume {
         Some(s) => RunClock::restore(s)?,
         None => RunClock::default(),
@@ -413,26 +444,24 @@ fn drive<const D: usize, C: Communicator + 'static>(
         if let Err(e) = d.step() {
             break Err(e.into());
         }
-        books.write(&mut d, case, opts)?;
+        let written = books.write(&mut d, case, opts);
         let (time, steps) = (d.solver().time(), d.solver().steps());
         let interrupted = opts.interrupt.as_ref().is_some_and(|f| f.load(Ordering::Relaxed))
             || opts.interrupt_at_step.is_some_and(|k| steps >= k);
-        let [interrupted, due] = measures.after_step(&mut d, [interrupted, checkpoints.due(time)])?;
+        let [interrupted, due] =
+            measures.after_step(&mut d, [interrupted, checkpoints.due(time)], written)?;
         if interrupted || due {
-            let mut s = State::new();
-            let clock =
-                RunClock { wall_seconds: clock.wall_seconds + started.elapsed().as_secs_f64(), ..clock };
-            save_run(&mut s, case, case_dir, opts, &clock)?;
-            d.save_state(&mut s);
-            books.save_state(&mut s)?;
-            measures.save_state(&mut s)?;
-            let path = checkpoints.write(&mut s, time, steps)?;
+            let wall_seconds = clock.wall_seconds + started.elapsed().as_secs_f64();
+            let clock = RunClock { wall_seconds, ..clock };
+            let mut parts = (&mut books, &mut measures, &mut checkpoints);
+            let path = checkpoint(case, case_dir, opts, &clock, &mut d, &mut parts);
+            let path = agree(&mut d, path, "writing its checkpoint")?;
             if interrupted {
                 break Err(CaseError::Interrupted {
                     time,
                     step: steps,
                     checkpoint: path.display().to_string(),
-                    run_dir: dir.display().to_string(),
+                    run_dir: opts.out_dir.display().to_string(),
                 });
             }
         }
@@ -459,6 +488,64 @@ fn drive<const D: usize, C: Communicator + 'static>(
         rebalances: d.rebalances(),
         findings,
     })
+}
+
+/// The outputs, the measures and the checkpoints of a run (fresh: rank 0 makes the run
+/// folder, and the first row and snapshot are written), each agreed by every rank.
+fn start_up<'a, const D: usize, C: Communicator + 'static>(
+    case: &'a Case,
+    case_dir: &Path,
+    opts: &RunOptions,
+    d: &mut Distributed<D, C>,
+    start: Start<'_>,
+) -> Result<(Books, Measures<'a, D>, Checkpointer), CaseError> {
+    let (rank, dir) = (d.rank().0, &opts.out_dir);
+    let resume = match start {
+        Start::Resume(s) => Some(s),
+        Start::Fresh => None,
+    };
+    if resume.is_none() {
+        let made = if rank == 0 { make_run_folder(case, dir) } else { Ok(()) };
+        // Every rank waits until rank 0 has made the folders.
+        agree(d, made, "making the run folder")?;
+    }
+    let books = Books::create(opts, rank, start);
+    let mut books = agree(d, books, "opening diagnostics.csv")?;
+    if resume.is_none() {
+        let written = books.write(d, case, opts);
+        agree(d, written, "writing the first diagnostics row")?;
+    }
+    let measures = Measures::create(case, case_dir, opts, d, start);
+    let measures = agree(d, measures, "starting its measures")?;
+    let checkpoints =
+        Checkpointer::new(opts.checkpoint, dir, resume, d.solver().time()).map(|c| c.for_rank(rank));
+    let checkpoints = agree(d, checkpoints, "preparing its checkpoints")?;
+    Ok((books, measures, checkpoints))
+}
+
+/// The run folder with its `vtk/` and the case as it runs (`case.ron`), on rank 0.
+fn make_run_folder(case: &Case, dir: &Path) -> Result<(), CaseError> {
+    std::fs::create_dir_all(dir.join("vtk")).map_err(|e| CaseError::output(dir, e))?;
+    let case_path = dir.join("case.ron");
+    std::fs::write(&case_path, case.to_ron()?).map_err(|e| CaseError::output(&case_path, e))
+}
+
+/// This rank's checkpoint: the run's options and clock, the rank's particles and books, the
+/// observers' states (rank 0). Returns the file written.
+fn checkpoint<const D: usize, C: Communicator + 'static>(
+    case: &Case,
+    case_dir: &Path,
+    opts: &RunOptions,
+    clock: &RunClock,
+    d: &mut Distributed<D, C>,
+    (books, measures, checkpoints): &mut (&mut Books, &mut Measures<'_, D>, &mut Checkpointer),
+) -> Result<std::path::PathBuf, CaseError> {
+    let mut s = State::new();
+    save_run(&mut s, case, case_dir, opts, clock)?;
+    d.save_state(&mut s);
+    books.save_state(&mut s)?;
+    measures.save_state(&mut s)?;
+    checkpoints.write(&mut s, d.solver().time(), d.solver().steps())
 }
 
 /// The outputs of a distributed run and when each is next due.
@@ -511,7 +598,8 @@ impl Books {
         Ok(())
     }
 
-    /// A diagnostics row and a snapshot when due (every rank calls this after every step).
+    /// A diagnostics row and a snapshot when due (every rank calls this after every step). A
+    /// snapshot that fails on any rank fails on every rank; rank 0's failed row is its own.
     fn write<const D: usize, C: Communicator + 'static>(
         &mut self,
         d: &mut Distributed<D, C>,
@@ -519,6 +607,7 @@ impl Books {
         opts: &RunOptions,
     ) -> Result<(), CaseError> {
         let t = d.solver().time();
+        let mut row_written = Ok(());
         if t >= self.next_row {
             self.next_row = t + case.diagnostics_interval;
             let p = d.solver().particles();
@@ -543,14 +632,15 @@ impl Books {
                 d.rebalances() as Real,
             ];
             if let Some(w) = &mut self.diagnostics {
-                w.row(&row)?;
+                // Rank 0's alone: the caller tells the others (Measures::after_step).
+                row_written = w.row(&row).map_err(CaseError::from);
             }
         }
         if opts.write_vtk && t >= self.next_snapshot {
             self.next_snapshot = t + case.output_interval;
             self.snapshot(d, opts)?;
         }
-        Ok(())
+        row_written
     }
 
     /// Each rank's piece of a snapshot of its own particles, and rank 0's `.pvtu`.
@@ -570,14 +660,18 @@ impl Books {
         own.remove_where(|i| !keep[i]);
         let vtk = opts.out_dir.join("vtk");
         let piece = |r: usize| format!("particles_{k:05}_{r}.vtu");
-        write_vtu(&vtk.join(piece(rank)), &own, d.solver().time())?;
+        let written = write_vtu(&vtk.join(piece(rank)), &own, d.solver().time()).map_err(CaseError::from);
         // Every piece is on disk before the .pvtu names it.
-        d.sum(&[0.0]);
-        if let Some(series) = &mut self.series {
-            let name = format!("particles_{k:05}.pvtu");
-            write_pvtu(&vtk.join(&name), &own, &(0..ranks).map(piece).collect::<Vec<_>>())?;
-            series.add(d.solver().time(), &format!("vtk/{name}"))?;
-        }
-        Ok(())
+        agree(d, written, &format!("writing its piece of snapshot {k}"))?;
+        let listed = match &mut self.series {
+            Some(series) => {
+                let name = format!("particles_{k:05}.pvtu");
+                write_pvtu(&vtk.join(&name), &own, &(0..ranks).map(piece).collect::<Vec<_>>())
+                    .and_then(|()| series.add(d.solver().time(), &format!("vtk/{name}")))
+                    .map_err(CaseError::from)
+            }
+            None => Ok(()),
+        };
+        agree(d, listed, &format!("listing snapshot {k}"))
     }
 }

@@ -80,6 +80,15 @@ pub enum CaseError {
     /// A distributed run failed (decomposition, or another rank's failure).
     #[error(transparent)]
     Parallel(#[from] sph_parallel::ParallelError),
+    /// Another rank of a distributed run failed outside a step (writing its output, its
+    /// measures or its checkpoint): this rank stopped with it rather than wait for it forever.
+    #[error("rank {rank} failed while {doing} (its own error is on its output); this rank stopped with it")]
+    RankFailed {
+        /// The lowest rank that failed.
+        rank: usize,
+        /// What it was doing.
+        doing: String,
+    },
     /// A run folder cannot be resumed (no checkpoint, or one that does not fit).
     #[error("cannot resume {run_dir}: {message}")]
     Resume {
