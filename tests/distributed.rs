@@ -320,39 +320,53 @@ fn a_distributed_run_resumes_from_its_checkpoints_as_if_never_stopped() {
 
 /// An output that cannot be written on one rank stops every rank with an error, at the same
 /// point, instead of leaving the others waiting for it (an MPI job would hang there, each
-/// rank in a different collective). First rank 1's piece of the third snapshot is made
-/// unwritable (a folder of that name), then rank 0's `.pvtu` that lists it. The failing rank
-/// names the file, the other names the failing rank, and what was written before stays.
+/// rank in a different collective). Rank 1's piece of the third snapshot is made unwritable
+/// (a folder of that name), then rank 0's `.pvtu` that lists it, then rank 0's
+/// `diagnostics.csv` at the start. The failing rank names the file, the other names the
+/// failing rank, and what was written before stays.
 #[test]
 fn an_output_that_fails_on_one_rank_stops_every_rank() {
     let case = common::case_with("dam_break_2d.ron", &[("output_interval", "0.002")]);
     let cases = common::root().join("cases");
-    for (name, blocked, failing) in
-        [("fail-piece", "particles_00002_1.vtu", 1), ("fail-list", "particles_00002.pvtu", 0)]
-    {
+    for (name, blocked, failing) in [
+        ("fail-piece", "vtk/particles_00002_1.vtu", 1),
+        ("fail-list", "vtk/particles_00002.pvtu", 0),
+        ("fail-start", "diagnostics.csv", 0),
+    ] {
         let opts =
             sph_cases::run::RunOptions { max_steps: Some(2000), write_vtk: true, ..common::options(name) };
-        let vtk = opts.out_dir.join("vtk");
-        std::fs::create_dir_all(vtk.join(blocked)).unwrap();
+        std::fs::create_dir_all(opts.out_dir.join(blocked)).unwrap();
         let results = threads(2, |comm| sph_cases::distributed::run::<2, _>(&case, &cases, &opts, comm));
+        let file = blocked.rsplit('/').next().unwrap();
         for (rank, r) in results.iter().enumerate() {
             let e = r.as_ref().expect_err("every rank stops with an error");
             if rank == failing {
-                assert!(e.to_string().contains(blocked), "rank {rank}: {e}");
+                assert!(e.to_string().contains(file), "{name}, rank {rank}: {e}");
             } else {
                 assert!(
                     matches!(e, sph_cases::CaseError::RankFailed { rank, .. } if *rank == failing),
-                    "rank {rank}: {e}"
+                    "{name}, rank {rank}: {e}"
                 );
             }
         }
-        // The snapshots before and the diagnostics rows up to the failure are on disk.
-        for k in 0..2 {
-            for piece in [format!("particles_0000{k}_0.vtu"), format!("particles_0000{k}_1.vtu")] {
-                assert!(vtk.join(&piece).is_file(), "{name}: {piece}");
-            }
+        if name == "fail-start" {
+            continue;
         }
-        let rows = std::fs::read_to_string(opts.out_dir.join("diagnostics.csv")).unwrap().lines().count();
-        assert!(rows > 2, "{name}: {rows} lines of diagnostics.csv");
+        // The two snapshots before stay on disk and listed, and the diagnostics rows up to the
+        // third snapshot's time (0.004 s; a row every 0.0005 s).
+        let vtk = opts.out_dir.join("vtk");
+        for piece in [
+            "particles_00000_0.vtu",
+            "particles_00000_1.vtu",
+            "particles_00001_0.vtu",
+            "particles_00001_1.vtu",
+        ] {
+            assert!(vtk.join(piece).is_file(), "{name}: {piece}");
+        }
+        let pvd = std::fs::read_to_string(opts.out_dir.join("particles.pvd")).unwrap();
+        assert_eq!(pvd.matches("<DataSet").count(), 2, "{name}: {pvd}");
+        let csv = std::fs::read_to_string(opts.out_dir.join("diagnostics.csv")).unwrap();
+        let last: f64 = csv.lines().last().unwrap().split(',').next().unwrap().parse().unwrap();
+        assert!(last >= 0.0035, "{name}: the last diagnostics row is at t = {last} s");
     }
 }

@@ -145,6 +145,9 @@ fn an_output_that_fails_on_one_process_ends_the_job() {
             break status;
         }
         if std::time::Instant::now() > deadline {
+            // mpirun passes SIGTERM on to its ranks (a SIGKILL would leave them running).
+            let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
+            std::thread::sleep(std::time::Duration::from_secs(10));
             let _ = child.kill();
             panic!("mpirun -n 2 still running after 300 s: a rank waits for the one that failed");
         }
@@ -154,4 +157,5 @@ fn an_output_that_fails_on_one_process_ends_the_job() {
     assert!(!status.success(), "the job reports the failure: {status}\n{said}");
     assert!(said.contains("rank 1:") && said.contains("particles_00002_1.vtu"), "{said}");
     assert!(said.contains("rank 0:") && said.contains("rank 1 failed while"), "{said}");
+    let _ = std::fs::remove_file(&log);
 }

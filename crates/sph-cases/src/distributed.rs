@@ -177,9 +177,9 @@ const fn load_words(d: usize) -> usize {
 struct Measures<'a, const D: usize> {
     schedule: Option<Schedule<'a, D>>,
     state: Gathered<D>,
-    /// A failure of this rank's observers (or of its gather) not yet told to the others: the
-    /// next step's sums carry it.
-    failed: Option<CaseError>,
+    /// A failure of this rank's observers (or of its gather) not yet told to the others, and
+    /// the step it came at: the next step's sums carry it.
+    failed: Option<(CaseError, u64)>,
 }
 
 impl<'a, const D: usize> Measures<'a, D> {
@@ -248,14 +248,25 @@ impl<'a, const D: usize> Measures<'a, D> {
             x.extend(l.moment);
         }
         let (time, steps, last_dt) = (s.time(), s.steps(), s.last_dt());
-        let ((rank, ranks), failed_here) = (d.rank(), written.is_err() || self.failed.is_some());
-        x.extend((0..ranks).map(|r| flag(r == rank && failed_here)));
+        // Each rank's entry: 0, or 1 + the step at which its output or an observer failed.
+        let (rank, ranks) = d.rank();
+        let failed_at = match (&written, &self.failed) {
+            (Err(_), _) => Some(steps),
+            (Ok(()), Some((_, at))) => Some(*at),
+            (Ok(()), None) => None,
+        };
+        x.extend(
+            (0..ranks).map(|r| if r == rank { failed_at.map_or(0.0, |at| at as Real + 1.0) } else { 0.0 }),
+        );
         let sums = d.sum(&x);
         let (sums, failed) = sums.split_at(sums.len() - ranks);
         if let Some(r) = failed.iter().position(|&f| f > 0.0) {
-            let doing =
-                || CaseError::RankFailed { rank: r, doing: format!("writing its output near step {steps}") };
-            return Err(written.err().or_else(|| self.failed.take()).unwrap_or_else(doing));
+            let at = failed[r] as u64 - 1;
+            let doing = || CaseError::RankFailed {
+                rank: r,
+                doing: format!("writing its output or measures at step {at}"),
+            };
+            return Err(written.err().or_else(|| self.failed.take().map(|(e, _)| e)).unwrap_or_else(doing));
         }
         let any = [sums[0] > 0.0, sums[1] > 0.0];
         let sums = &sums[2..];
@@ -263,7 +274,7 @@ impl<'a, const D: usize> Measures<'a, D> {
             match d.gather() {
                 Ok(Some(p)) => self.state.particles = p,
                 Ok(None) => {}
-                Err(e) => self.failed = Some(e.into()),
+                Err(e) => self.failed = Some((e.into(), steps)),
             }
         }
         let st = &mut self.state;
@@ -284,7 +295,7 @@ impl<'a, const D: usize> Measures<'a, D> {
         }
         if let (Some(sc), None) = (&mut self.schedule, &self.failed) {
             if let Err(e) = sc.after_step(&self.state) {
-                self.failed = Some(e);
+                self.failed = Some((e, steps));
             }
         }
         Ok(any)
@@ -308,7 +319,7 @@ impl<'a, const D: usize> Measures<'a, D> {
         let mut state = self.state;
         let local = match (d.gather(), self.failed) {
             (Err(e), _) => Err(e.into()),
-            (Ok(_), Some(e)) => Err(e),
+            (Ok(_), Some((e, _))) => Err(e),
             (Ok(p), None) => {
                 if let Some(p) = p {
                     state.particles = p;
@@ -362,32 +373,44 @@ pub fn resume<C: Communicator + 'static>(
 ) -> Result<DistributedReport, CaseError> {
     let rank = comm.rank();
     let refuse = |message: String| CaseError::Resume { run_dir: run_dir.display().to_string(), message };
-    let mine = checkpoints_of(run_dir, &rank_suffix(rank))?;
-    // The newest step every rank holds (a rank killed while writing may lack the newest).
-    let newest = mine.last().map_or(-1.0, |(k, _)| *k as Real);
+    let mine = checkpoints_of(run_dir, &rank_suffix(rank));
+    // The newest step every rank holds (a rank killed while writing may lack the newest; a
+    // rank that cannot list the folder holds none).
+    let newest = mine.as_ref().ok().and_then(|m| m.last()).map_or(-1.0, |(k, _)| *k as Real);
     let step = comm.min(newest);
-    let path = mine.iter().find(|(k, _)| *k as Real == step).map(|(_, p)| p.clone());
+    let path =
+        mine.as_ref().ok().and_then(|m| m.iter().find(|(k, _)| *k as Real == step)).map(|(_, p)| p.clone());
     let state = path.as_ref().map(|p| sph_io::read_checkpoint(p));
+    let setup = match (&state, &path) {
+        (Some(Ok(s)), Some(p)) => Some(
+            resumed_case(s, p, run_dir)
+                .and_then(|(case, dir)| Ok((case, dir, resumed_options(s, run_dir, ropts)?))),
+        ),
+        _ => None,
+    };
     // Every rank learns whether every rank can go on, so none waits for the others forever.
-    let ok = matches!(state, Some(Ok(_)));
+    let ok = matches!(setup, Some(Ok(_)));
     if comm.min(if ok { 1.0 } else { 0.0 }) < 1.0 {
-        return Err(refuse(match (state, step < 0.0) {
-            (_, true) => format!(
+        return Err(match (mine, state, setup) {
+            (Err(e), _, _) | (_, _, Some(Err(e))) => e,
+            _ if step < 0.0 => refuse(format!(
                 "a rank has no checkpoint in {} (names checkpoint_<step>.rank<R>.ckpt; run the case again, \
                  or resume with as many ranks as wrote them)",
                 checkpoint_dir(run_dir).display()
-            ),
-            (None, _) => {
-                format!("this rank ({rank}) has no checkpoint of step {step}, which every rank holds")
+            )),
+            (_, None, _) => {
+                refuse(format!("this rank ({rank}) has no checkpoint of step {step}, which every rank holds"))
             }
-            (Some(Err(e)), _) => e.to_string(),
-            (Some(Ok(_)), _) => format!("another rank than {rank} cannot read its checkpoint of step {step}"),
-        }));
+            (_, Some(Err(e)), _) => refuse(e.to_string()),
+            (_, Some(Ok(_)), _) => {
+                refuse(format!("another rank than {rank} cannot read or use its checkpoint of step {step}"))
+            }
+        });
     }
-    let (Some(path), Some(Ok(state))) = (path, state) else { unreachable!("checked on every rank") };
+    let (Some(Ok(state)), Some(Ok((case, case_dir, opts)))) = (state, setup) else {
+        unreachable!("checked on every rank")
+    };
     // The number of ranks is checked against the file's by Distributed::resume.
-    let (case, case_dir) = resumed_case(&state, &path, run_dir)?;
-    let opts = resumed_options(&state, run_dir, ropts)?;
     match case.dimension {
         2 => drive::<2, C>(&case, &case_dir, &opts, comm, Some(&state)),
         3 => drive::<3, C>(&case, &case_dir, &opts, comm, Some(&state)),
@@ -429,11 +452,7 @@ fn drive<const D: usize, C: Communicator + 'static>(
         None => (Distributed::new(comm, solver, options)?, Start::Fresh),
         Some(s) => (Distributed::resume(comm, solver, options, s)?, Start::Resume(s)),
     };
-    let (mut books, mut measures, mut checkpoints) = start_up(case, case_dir, opts, &mut d, start)?;
-    let clock = match resume {
-        Some(s) => RunClock::restore(s)?,
-        None => RunClock::default(),
-    };
+    let (mut books, mut measures, mut checkpoints, clock) = start_up(case, case_dir, opts, &mut d, start)?;
     let end_time = opts.end_time.unwrap_or(case.end_time);
     let started = Instant::now();
     let result = loop {
@@ -453,8 +472,19 @@ fn drive<const D: usize, C: Communicator + 'static>(
         if interrupted || due {
             let wall_seconds = clock.wall_seconds + started.elapsed().as_secs_f64();
             let clock = RunClock { wall_seconds, ..clock };
-            let mut parts = (&mut books, &mut measures, &mut checkpoints);
-            let path = checkpoint(case, case_dir, opts, &clock, &mut d, &mut parts);
+            // An observer that failed at this step fails the checkpoint (its state is half
+            // written) and, with it, the run on every rank.
+            let path = match measures.failed.take() {
+                Some((e, _)) => Err(e),
+                None => checkpoint(
+                    case,
+                    case_dir,
+                    opts,
+                    &clock,
+                    &mut d,
+                    &mut (&mut books, &mut measures, &mut checkpoints),
+                ),
+            };
             let path = agree(&mut d, path, "writing its checkpoint")?;
             if interrupted {
                 break Err(CaseError::Interrupted {
@@ -498,7 +528,7 @@ fn start_up<'a, const D: usize, C: Communicator + 'static>(
     opts: &RunOptions,
     d: &mut Distributed<D, C>,
     start: Start<'_>,
-) -> Result<(Books, Measures<'a, D>, Checkpointer), CaseError> {
+) -> Result<(Books, Measures<'a, D>, Checkpointer, RunClock), CaseError> {
     let (rank, dir) = (d.rank().0, &opts.out_dir);
     let resume = match start {
         Start::Resume(s) => Some(s),
@@ -520,7 +550,9 @@ fn start_up<'a, const D: usize, C: Communicator + 'static>(
     let checkpoints =
         Checkpointer::new(opts.checkpoint, dir, resume, d.solver().time()).map(|c| c.for_rank(rank));
     let checkpoints = agree(d, checkpoints, "preparing its checkpoints")?;
-    Ok((books, measures, checkpoints))
+    let clock = resume.map_or(Ok(RunClock::default()), RunClock::restore);
+    let clock = agree(d, clock, "reading its run clock")?;
+    Ok((books, measures, checkpoints, clock))
 }
 
 /// The run folder with its `vtk/` and the case as it runs (`case.ron`), on rank 0.

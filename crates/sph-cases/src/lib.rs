@@ -82,7 +82,7 @@ pub enum CaseError {
     Parallel(#[from] sph_parallel::ParallelError),
     /// Another rank of a distributed run failed outside a step (writing its output, its
     /// measures or its checkpoint): this rank stopped with it rather than wait for it forever.
-    #[error("rank {rank} failed while {doing} (its own error is on its output); this rank stopped with it")]
+    #[error("rank {rank} failed while {doing} (see rank {rank}'s own error); this rank stopped with it")]
     RankFailed {
         /// The lowest rank that failed.
         rank: usize,

@@ -141,59 +141,25 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
     /// with the particles, halo, cuts and books it saved, so the run takes the steps it would
     /// have taken.
     pub fn resume(
-        comm: C,
+        mut comm: C,
         mut solver: Solver<D>,
         options: Decomposition,
         s: &State,
     ) -> Result<Self, ParallelError> {
-        check_options(&options)?;
         let (rank, size) = (comm.rank(), comm.size());
-        let saved = s.counts_n("parallel.rank", 3)?;
-        if saved[1] != size as u64 || saved[0] != rank as u64 {
-            return Err(state_problem(
-                "parallel.rank",
-                format!(
-                    "holds rank {} of {} ranks; this is rank {rank} of {size} (a distributed run resumes on \
-                     the number of ranks that wrote its checkpoints, each from its own file: mpirun -n {})",
-                    saved[0], saved[1], saved[1]
-                ),
-            ));
-        }
-        let halo = solver.particles_mut().add_scalar_field(HALO_FIELD)?;
-        solver.restore_state(s)?;
-        let slabs = Slabs::new(saved[2] as usize, s.reals("parallel.cuts")?.to_vec())?;
-        if slabs.len() != size {
-            return Err(state_problem(
-                "parallel.cuts",
-                format!("cuts {} slabs for {size} ranks", slabs.len()),
-            ));
-        }
-        let mut d = Self::assemble(comm, solver, slabs, halo, options);
-        let rows = |key: String| -> Result<Vec<Vec<usize>>, ParallelError> {
-            let flat = s.counts(&key)?;
-            let lens = s.counts_n(&format!("{key}_lengths"), size)?;
-            let mut out = Vec::with_capacity(size);
-            let mut at = 0usize;
-            for &n in lens {
-                let end = at.checked_add(n as usize).filter(|&e| e <= flat.len()).ok_or_else(|| {
-                    state_problem(&key, format!("holds {} rows, fewer than its lengths name", flat.len()))
-                })?;
-                out.push(flat[at..end].iter().map(|&i| i as usize).collect());
-                at = end;
-            }
-            Ok(out)
+        let restored = restore_rank(&mut solver, &options, s, rank, size);
+        // Every rank learns whether every rank's checkpoint fits before the run's first
+        // collective, so none waits there for a rank that stopped here.
+        let everyone = comm.min(if restored.is_ok() { 1.0 } else { 0.0 }) >= 1.0;
+        let r = match (restored, everyone) {
+            (Err(e), _) => return Err(e),
+            (Ok(_), false) => return Err(ParallelError::PeerFailed { step: solver.steps() }),
+            (Ok(r), true) => r,
         };
-        d.sent = rows("parallel.sent".into())?;
-        d.received = rows("parallel.received".into())?;
-        let n = d.solver.particles().len();
-        if d.sent.iter().chain(&d.received).flatten().any(|&i| i >= n) {
-            return Err(state_problem("parallel.sent", format!("names a row past the {n} particles")));
-        }
-        d.reference = s.vectors::<D>("parallel.reference", Some(n))?;
-        d.ids = s.counts_n("parallel.ids", n)?.to_vec();
-        let books = s.counts_n("parallel.books", 7)?;
-        (d.rebalances, d.settlements, d.created_elsewhere) = (books[0], books[1], books[2]);
-        let c = |k: usize| books[k] as usize;
+        let mut d = Self::assemble(comm, solver, r.slabs, r.halo, options);
+        (d.sent, d.received, d.reference, d.ids) = (r.sent, r.received, r.reference, r.ids);
+        (d.rebalances, d.settlements, d.created_elsewhere) = (r.books[0], r.books[1], r.books[2]);
+        let c = |k: usize| r.books[k] as usize;
         d.counts = RankCounts { owned: c(3), halo: c(4), max_owned: c(5), total: c(6) };
         d.generation = d.solver.particles().generation();
         Ok(d)
@@ -282,7 +248,7 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         // the set changed, or the balance is due; else refresh in place.
         let settle = rebalance_due || moved > 0.5 * self.options.skin;
         if !settle {
-            self.refresh_in_place()?;
+            self.refresh_in_place();
             return Ok(dt);
         }
         self.drop_halo();
@@ -323,7 +289,7 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
 
     /// Sends the rows of the last settlement again and writes what arrives over the halo rows
     /// it filled: the same particles, their new state.
-    fn refresh_in_place(&mut self) -> Result<(), ParallelError> {
+    fn refresh_in_place(&mut self) {
         let p = self.solver.particles();
         let send: Vec<Vec<u8>> = self
             .sent
@@ -343,11 +309,12 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
             if rows.is_empty() {
                 continue;
             }
-            p.overwrite_encoded(rows, block)?;
+            // The blocks are this run's own encoding of rows it agreed on: a mismatch is a bug,
+            // not bad input (and a rank that returned here alone would leave the others waiting).
+            p.overwrite_encoded(rows, block).expect("a refreshed halo block decodes over its rows");
             let flag = p.scalar_mut(halo);
             rows.iter().for_each(|&i| flag[i] = 1.0);
         }
-        Ok(())
     }
 
     /// The largest distance a particle of this rank has moved since the last settlement
@@ -567,6 +534,71 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
 }
 
 /// A checkpoint record that does not fit this rank.
+/// What one rank's checkpoint gives back besides its solver (which it restores): the cuts,
+/// the halo field, the rows of the last settlement, the reference positions and ids, the books.
+struct Restored<const D: usize> {
+    slabs: Slabs,
+    halo: FieldHandle,
+    sent: Vec<Vec<usize>>,
+    received: Vec<Vec<usize>>,
+    reference: Vec<Vector<D>>,
+    ids: Vec<u64>,
+    books: [u64; 7],
+}
+
+/// Restores this rank's solver from its checkpoint `s` and reads the rest of its part
+/// ([`Distributed::resume`]), with no collective: the caller tells the other ranks.
+fn restore_rank<const D: usize>(
+    solver: &mut Solver<D>,
+    options: &Decomposition,
+    s: &State,
+    rank: usize,
+    size: usize,
+) -> Result<Restored<D>, ParallelError> {
+    check_options(options)?;
+    let saved = s.counts_n("parallel.rank", 3)?;
+    if saved[1] != size as u64 || saved[0] != rank as u64 {
+        return Err(state_problem(
+            "parallel.rank",
+            format!(
+                "holds rank {} of {} ranks; this is rank {rank} of {size} (a distributed run resumes on \
+                 the number of ranks that wrote its checkpoints, each from its own file: mpirun -n {})",
+                saved[0], saved[1], saved[1]
+            ),
+        ));
+    }
+    let halo = solver.particles_mut().add_scalar_field(HALO_FIELD)?;
+    solver.restore_state(s)?;
+    let slabs = Slabs::new(saved[2] as usize, s.reals("parallel.cuts")?.to_vec())?;
+    if slabs.len() != size {
+        return Err(state_problem("parallel.cuts", format!("cuts {} slabs for {size} ranks", slabs.len())));
+    }
+    let rows = |key: String| -> Result<Vec<Vec<usize>>, ParallelError> {
+        let flat = s.counts(&key)?;
+        let lens = s.counts_n(&format!("{key}_lengths"), size)?;
+        let mut out = Vec::with_capacity(size);
+        let mut at = 0usize;
+        for &n in lens {
+            let end = at.checked_add(n as usize).filter(|&e| e <= flat.len()).ok_or_else(|| {
+                state_problem(&key, format!("holds {} rows, fewer than its lengths name", flat.len()))
+            })?;
+            out.push(flat[at..end].iter().map(|&i| i as usize).collect());
+            at = end;
+        }
+        Ok(out)
+    };
+    let (sent, received) = (rows("parallel.sent".into())?, rows("parallel.received".into())?);
+    let n = solver.particles().len();
+    if sent.iter().chain(&received).flatten().any(|&i| i >= n) {
+        return Err(state_problem("parallel.sent", format!("names a row past the {n} particles")));
+    }
+    let reference = s.vectors::<D>("parallel.reference", Some(n))?;
+    let ids = s.counts_n("parallel.ids", n)?.to_vec();
+    let mut books = [0; 7];
+    books.copy_from_slice(s.counts_n("parallel.books", 7)?);
+    Ok(Restored { slabs, halo, sent, received, reference, ids, books })
+}
+
 fn state_problem(key: &str, problem: String) -> ParallelError {
     ParallelError::Core(sph_core::CoreError::State { key: key.to_string(), problem })
 }

@@ -38,8 +38,21 @@ impl MpiWorld {
                 "the MPI library gives thread level {provided:?}; naval-sph needs Serialized or better"
             )));
         }
+        abort_the_job_on_panic();
         Ok(Self { world: universe.world(), _universe: universe })
     }
+}
+
+/// A panic in one process of an MPI job would leave the others waiting for it in their next
+/// collective forever (an unwinding process finalises MPI on its own); after the panic's
+/// message, the hook aborts the whole job instead (`MPI_Abort` on the world, exit code 101).
+fn abort_the_job_on_panic() {
+    let report = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        report(info);
+        eprintln!("a rank panicked: aborting the MPI job so the other ranks do not wait for it");
+        SimpleCommunicator::world().abort(101);
+    }));
 }
 
 impl Communicator for MpiWorld {
