@@ -500,12 +500,15 @@ fn the_cylinder_with_a_refined_ring_has_the_drag_of_the_fine_run() {
     assert!((r.cd / f.cd - 1.0).abs() <= 0.02, "ring C_d {:.4} vs fine {:.4}", r.cd, f.cd);
 }
 
-/// The front of the dam break (cases/dam_break_2d.ron) at 0.1, 0.15 and 0.2 s, m, from the
-/// wall at x = 0 (`sph_analysis::front::front_position`, as diagnostics.csv writes it).
+/// The times at which the dam-break fronts are compared, s.
+const FRONT_TIMES: [Real; 3] = [0.1, 0.15, 0.2];
+
+/// The front of the dam break (cases/dam_break_2d.ron) at `FRONT_TIMES`, m, from the wall at
+/// x = 0 (`sph_analysis::front::front_position`, as diagnostics.csv writes it).
 fn dam_break_fronts(case: &Case) -> [Real; 3] {
     let (mut solver, _) = build::solver::<2>(case).unwrap();
     let mut fronts = [0.0; 3];
-    for (k, t) in [0.1, 0.15, 0.2].into_iter().enumerate() {
+    for (k, t) in FRONT_TIMES.into_iter().enumerate() {
         while solver.time() < t {
             solver.step().unwrap();
         }
@@ -525,7 +528,7 @@ fn dam_break_fronts(case: &Case) -> [Real; 3] {
 ///   0.15 and 0.2 s (one fine spacing is 1.4% and 1.0% of the front's distance then; at 0.1 s
 ///   it is 2.1%, as large as the bound, so 0.1 s is only in the first check).
 ///
-/// About 40 s on 2 cores.
+/// About 15 s on 2 cores.
 #[test]
 fn a_finer_level_in_the_dam_break_moves_the_front_to_the_fine_run() {
     let coarse_dp = ("dp", "0.005715");
@@ -539,7 +542,7 @@ fn a_finer_level_in_the_dam_break_moves_the_front_to_the_fine_run() {
         dam_break_fronts(&common::case_with("dam_break_2d.ron", &[coarse_dp, ("refinement", &floor)]));
     let all = dam_break_fronts(&common::case_with("dam_break_2d.ron", &[coarse_dp, ("refinement", &all)]));
     let off = |f: &[Real; 3], k: usize| f[k] / fine[k] - 1.0;
-    for (k, t) in [0.1, 0.15, 0.2].into_iter().enumerate() {
+    for (k, t) in FRONT_TIMES.into_iter().enumerate() {
         eprintln!(
             "t = {t} s: fine {:.4} m; coarse {:+.2}%, finer floor {:+.2}%, all refined {:+.2}%",
             fine[k],

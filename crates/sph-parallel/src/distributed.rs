@@ -533,7 +533,6 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
     }
 }
 
-/// A checkpoint record that does not fit this rank.
 /// What one rank's checkpoint gives back besides its solver (which it restores): the cuts,
 /// the halo field, the rows of the last settlement, the reference positions and ids, the books.
 struct Restored<const D: usize> {
@@ -599,6 +598,7 @@ fn restore_rank<const D: usize>(
     Ok(Restored { slabs, halo, sent, received, reference, ids, books })
 }
 
+/// A checkpoint record that does not fit this rank.
 fn state_problem(key: &str, problem: String) -> ParallelError {
     ParallelError::Core(sph_core::CoreError::State { key: key.to_string(), problem })
 }
