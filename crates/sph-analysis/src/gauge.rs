@@ -43,6 +43,17 @@ fn column<const D: usize, K: Kernel<D>>(
     gauge: &Gauge<'_>,
     walls: bool,
 ) -> Vec<(Real, Real, Real, Real)> {
+    column_among::<D, K>(p, gauge, walls, 0..p.len())
+}
+
+/// [`column`] over the particles `among` only (each index once: a map of many gauges hands in
+/// the particles of the bins around each, [`crate::surface`]).
+pub(crate) fn column_among<const D: usize, K: Kernel<D>>(
+    p: &ParticleSet<D>,
+    gauge: &Gauge<'_>,
+    walls: bool,
+    among: impl Iterator<Item = usize>,
+) -> Vec<(Real, Real, Real, Real)> {
     let (pos, kind, m, rho, hs) =
         (p.positions(), p.kinds(), p.masses(), p.densities(), p.smoothing_lengths());
     let at = gauge.at;
@@ -51,7 +62,7 @@ fn column<const D: usize, K: Kernel<D>>(
         let reach = K::SUPPORT * hs[i];
         (r2 < reach * reach).then(|| (x[D - 1], r2, m[i] / rho[i], hs[i]))
     };
-    let mut out: Vec<(Real, Real, Real, Real)> = (0..p.len())
+    let mut out: Vec<(Real, Real, Real, Real)> = among
         .filter(|&i| (kind[i] == ParticleKind::Boundary) == walls)
         .flat_map(|i| {
             let image = gauge.mirror.and_then(|plane| near(i, &plane.reflect_point(pos[i])));
@@ -64,7 +75,7 @@ fn column<const D: usize, K: Kernel<D>>(
 
 /// The fluid fraction at height `z` on the gauge's vertical, from its column (sorted by
 /// height; `h_max` the largest smoothing length in it).
-fn fraction<const D: usize, K: Kernel<D>>(
+pub(crate) fn fraction<const D: usize, K: Kernel<D>>(
     kernel: &K,
     column: &[(Real, Real, Real, Real)],
     h_max: Real,
@@ -104,11 +115,21 @@ pub fn water_level_beside_walls<const D: usize, K: Kernel<D>>(
 ) -> Real {
     let fluid = column::<D, K>(p, gauge, false);
     let walls = column::<D, K>(p, gauge, true);
+    level_beside_walls_of(kernel, gauge, &fluid, &walls)
+}
+
+/// [`water_level_beside_walls`] from the gauge's fluid and wall columns.
+pub(crate) fn level_beside_walls_of<const D: usize, K: Kernel<D>>(
+    kernel: &K,
+    gauge: &Gauge<'_>,
+    fluid: &[(Real, Real, Real, Real)],
+    walls: &[(Real, Real, Real, Real)],
+) -> Real {
     let Some(top) = fluid.last().map(|c| c.0) else { return 0.0 };
-    let h_max = fluid.iter().chain(&walls).map(|c| c.3).fold(0.0, Real::max);
+    let h_max = fluid.iter().chain(walls).map(|c| c.3).fold(0.0, Real::max);
     scan(gauge, top + K::SUPPORT * h_max, |z| {
-        let free = 1.0 - fraction(kernel, &walls, h_max, z).min(0.9);
-        fraction(kernel, &fluid, h_max, z) / free
+        let free = 1.0 - fraction(kernel, walls, h_max, z).min(0.9);
+        fraction(kernel, fluid, h_max, z) / free
     })
 }
 
@@ -116,7 +137,7 @@ pub fn water_level_beside_walls<const D: usize, K: Kernel<D>>(
 /// where `phi` first falls below 1/2, interpolated between the two points around the crossing
 /// (0 where it starts below 1/2). `reach` is the highest fluid particle plus the support:
 /// above it the fraction is zero, so the scan ends there.
-fn scan(gauge: &Gauge<'_>, reach: Real, phi_at: impl Fn(Real) -> Real) -> Real {
+pub(crate) fn scan(gauge: &Gauge<'_>, reach: Real, phi_at: impl Fn(Real) -> Real) -> Real {
     let step = gauge.step.max(1e-6 * gauge.dp);
     let start = gauge.floor + 0.5 * gauge.dp;
     let (mut z, mut phi) = (start, phi_at(start));

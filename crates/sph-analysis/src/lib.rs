@@ -13,6 +13,7 @@
 //! - [`paths`]: trajectories of chosen fluid particles;
 //! - [`probes`]: point probes of velocity and pressure;
 //! - [`summary`]: integral quantities of the fluid (mass, kinetic energy, density range);
+//! - [`surface`]: the free-surface elevation map (3D) and the cusp line of a ship's waves;
 //! - [`towing`]: the towing tank's current, closed channel and drag, sampled through a run;
 //! - [`loads`]: force coefficients, buoyancy, time means of loads;
 //! - [`fit`]: least-squares lines and interpolation of series.
@@ -31,6 +32,7 @@ pub mod paths;
 pub mod poiseuille;
 pub mod probes;
 pub mod summary;
+pub mod surface;
 pub mod towing;
 pub mod wave_train;
 pub mod waves;

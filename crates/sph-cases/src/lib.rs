@@ -15,6 +15,7 @@ pub mod distributed;
 pub mod overrides;
 pub mod run;
 pub mod stencils;
+pub mod surface;
 pub mod sweep;
 pub mod towing;
 

@@ -182,6 +182,41 @@ enum Command {
         #[arg(long = "set", value_name = "FIELD=VALUE")]
         sets: Vec<String>,
     },
+    /// The free surface of a finished 3D run seen from above: the time-mean elevation over a
+    /// grid (surface.csv, surface.png) and the cusp line of the first body's waves against
+    /// Kelvin's 19.47 degrees (cusp.csv), written into the run's folder.
+    Surface {
+        /// The case file the run used.
+        case: PathBuf,
+        /// The run's output folder (holding particles.pvd).
+        run: PathBuf,
+        /// Average the snapshots at or after this time, s.
+        #[arg(long, default_value_t = 0.0)]
+        from: f64,
+        /// ... and at or before this time, s (default: to the end).
+        #[arg(long)]
+        to: Option<f64>,
+        /// Node spacing of the map, m (default the case's dp).
+        #[arg(long)]
+        spacing: Option<f64>,
+        /// The speed U of eta g / U^2, m/s (default the case's force-coefficient speed, else
+        /// its inlet's).
+        #[arg(long)]
+        speed: Option<f64>,
+        /// First cusp station behind the bow, m (default half the body's length).
+        #[arg(long)]
+        cusp_from: Option<f64>,
+        /// Last cusp station behind the bow, m (default the end of the map).
+        #[arg(long)]
+        cusp_to: Option<f64>,
+        /// Lateral clearance of the cusp search from the track, m (default the body's half
+        /// breadth and 3 dp).
+        #[arg(long)]
+        clearance: Option<f64>,
+        /// The overrides the run used, FIELD=VALUE (repeatable).
+        #[arg(long = "set", value_name = "FIELD=VALUE")]
+        sets: Vec<String>,
+    },
 }
 
 fn load_case(case: &std::path::Path, sets: &[String]) -> Result<sph_cases::case::Case, String> {
@@ -283,6 +318,22 @@ fn gaps(
     say!("{about}\n");
     say!("{md}");
     say!("written to {}", run.join("body_gap.csv").display());
+    Ok(())
+}
+
+fn surface(
+    case_path: PathBuf,
+    run: PathBuf,
+    options: sph_cases::surface::SurfaceOptions,
+    sets: Vec<String>,
+) -> Result<(), String> {
+    let case = load_case(&case_path, &sets)?;
+    let report = sph_cases::surface::surface_of_run(&case, &run, &options).map_err(|e| e.to_string())?;
+    let comment =
+        format!("time-mean free surface over {} snapshots, made by: {}", report.snapshots, command_line());
+    let md = sph_cases::surface::write_surface(&report, &run, &comment).map_err(|e| e.to_string())?;
+    say!("{md}");
+    say!("written to {}", run.join("surface.csv").display());
     Ok(())
 }
 
@@ -600,6 +651,19 @@ fn main() -> ExitCode {
         }
         Command::Waves { case, run, from, to, out, sets } => done(waves(case, run, from, to, out, sets)),
         Command::Gaps { case, run, from, to, sets } => done(gaps(case, run, from, to, sets)),
+        Command::Surface { case, run, from, to, spacing, speed, cusp_from, cusp_to, clearance, sets } => {
+            let to = to.unwrap_or(f64::INFINITY);
+            let options = sph_cases::surface::SurfaceOptions {
+                from,
+                to,
+                spacing,
+                speed,
+                cusp_from,
+                cusp_to,
+                clearance,
+            };
+            done(surface(case, run, options, sets))
+        }
         Command::Stencils { h_over_dp } => {
             if (0.5..=3.0).contains(&h_over_dp) {
                 say!("{}", sph_cases::stencils::table(h_over_dp));

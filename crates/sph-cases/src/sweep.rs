@@ -184,7 +184,7 @@ fn reused_row(case: &Case, h: Real, run_dir: &Path) -> Result<SweepRow, CaseErro
         let samples = rows.iter().filter(|r| r[ct] >= steady_from && r[ct] <= case.end_time).count();
         let load = Some(window_load(run_dir, steady_from, case.end_time)?);
         let mut field = wave_field(case, level, x_range);
-        let (n, _) = visit_snapshots(run_dir, steady_from, case.end_time, |particles| {
+        let (n, _) = visit_snapshots::<2>(run_dir, steady_from, case.end_time, |particles| {
             field.add(particles);
             Ok(())
         })?;
@@ -340,7 +340,7 @@ pub fn reanalyse_waves(
     }
     let mut surface = ElevationMean::default();
     let mut field = wave_field(case, level, x_range);
-    let (n, times) = visit_snapshots(run_dir, from, to, |particles| {
+    let (n, times) = visit_snapshots::<2>(run_dir, from, to, |particles| {
         surface.add(&surface_elevation(particles, x_range.0, x_range.1, case.dp, level, case.dp));
         field.add(particles);
         Ok(())
@@ -366,21 +366,21 @@ pub fn reanalyse_waves(
     Ok((report, n))
 }
 
-/// Calls `visit` with the particles of each VTK snapshot of a finished 2D run (its
+/// Calls `visit` with the particles of each VTK snapshot of a finished run (its
 /// particles.pvd) at times in [`from`, `to`] (s; `to` may be infinite), in order. Returns how
 /// many it visited and the times of all the run's snapshots, for the caller's message when the
 /// window holds none.
-fn visit_snapshots(
+pub(crate) fn visit_snapshots<const D: usize>(
     run_dir: &Path,
     from: Real,
     to: Real,
-    mut visit: impl FnMut(&ParticleSet<2>) -> Result<(), CaseError>,
+    mut visit: impl FnMut(&ParticleSet<D>) -> Result<(), CaseError>,
 ) -> Result<(usize, Vec<Real>), CaseError> {
     let pvd = run_dir.join("particles.pvd");
     let entries = read_pvd(&pvd)?;
     let mut n = 0;
     for (_, path) in entries.iter().filter(|(t, _)| (from..=to).contains(t)) {
-        let (_, particles) = read_vtu::<2>(path)?;
+        let (_, particles) = read_vtu::<D>(path)?;
         visit(&particles)?;
         n += 1;
     }
@@ -419,7 +419,7 @@ pub fn gaps_of_run(
     to: Real,
 ) -> Result<(BodyGaps, usize), CaseError> {
     let mut measures = Vec::new();
-    let (n, times) = visit_snapshots(run_dir, from, to, |particles| {
+    let (n, times) = visit_snapshots::<2>(run_dir, from, to, |particles| {
         measures.push(artefact::measure_bodies(case, particles)?);
         Ok(())
     })?;
