@@ -213,6 +213,38 @@ pub struct CuspFit {
     pub rms: Real,
     /// The stations: (X, Y of the highest elevation, that elevation), m.
     pub stations: Vec<(Real, Real, Real)>,
+    /// The peak of each crest the stations follow (see [`crest_peaks`]).
+    pub peaks: Vec<(Real, Real, Real)>,
+    /// The angle of the line through the apex and the crests' peaks, degrees (NaN without a
+    /// peak).
+    pub peaks_angle_deg: Real,
+}
+
+/// The peaks of the crests that a run of stations follows. Where the divergent waves are
+/// resolved, the highest point of each station's cut lies on one divergent crest for several
+/// stations and then jumps to the next crest; each crest is highest where it meets the cusp
+/// line, so the highest station of each run (not its first or last) is a point of the cusp
+/// line. A run ends where Y moves by more than `jump` between neighbouring stations or a
+/// station is missing (X steps of more than 1.5 `dx`).
+pub fn crest_peaks(stations: &[(Real, Real, Real)], dx: Real, jump: Real) -> Vec<(Real, Real, Real)> {
+    let mut peaks = Vec::new();
+    let mut start = 0;
+    for k in 1..=stations.len() {
+        let ends = k == stations.len()
+            || (stations[k].1 - stations[k - 1].1).abs() > jump
+            || stations[k].0 - stations[k - 1].0 > 1.5 * dx;
+        if !ends {
+            continue;
+        }
+        let run = &stations[start..k];
+        if let Some((m, top)) = run.iter().enumerate().max_by(|a, b| a.1 .2.total_cmp(&b.1 .2)) {
+            if m > 0 && m + 1 < run.len() {
+                peaks.push(*top);
+            }
+        }
+        start = k;
+    }
+    peaks
 }
 
 /// The cusp line of the time-mean elevation `map` on `grid` (see the module docs). `None`
@@ -247,12 +279,16 @@ pub fn cusp_line(grid: &Grid, map: &[Real], search: &CuspSearch) -> Option<CuspF
         (stations.iter().map(|s| (s.1 - tan * s.0).powi(2)).sum::<Real>() / stations.len() as Real).sqrt();
     let points: Vec<(Real, Real)> = stations.iter().map(|s| (s.0, s.1)).collect();
     let (offset, slope) = fit_line(&points);
+    let peaks = crest_peaks(&stations, grid.spacing, 3.0 * grid.spacing);
+    let (pxy, pxx) = peaks.iter().fold((0.0, 0.0), |(a, b), s| (a + s.0 * s.1, b + s.0 * s.0));
     Some(CuspFit {
         angle_deg: tan.atan().to_degrees(),
         free_angle_deg: slope.atan().to_degrees(),
         free_offset: offset,
         rms,
         stations,
+        peaks,
+        peaks_angle_deg: (pxy / pxx).atan().to_degrees(),
     })
 }
 

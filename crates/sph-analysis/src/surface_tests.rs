@@ -170,3 +170,56 @@ fn the_mean_map_skips_missing_values() {
     assert_eq!(mean[2], 2.0);
     assert_eq!(count, &[2, 0, 1]);
 }
+
+/// Divergent crests (lines of constant X cos 55 + Y sin 55 deg, 1 m apart) under an envelope
+/// along Y = tan(theta) X, 0.3 m wide: each station's highest point lies on one crest for a few
+/// stations and then jumps to the next, and each crest's peak is where it crosses the envelope,
+/// so the peaks give the envelope's angle within half a degree where the free line through the
+/// stations does not.
+#[test]
+fn the_peaks_of_divergent_crests_lie_on_the_cusp_line() {
+    let grid = Grid::covering([0.0, 0.0], [7.5, 1.5], 0.05);
+    let apex = [1.25, 0.0];
+    for theta in [kelvin_angle_deg(), 14.0] {
+        let tan = theta.to_radians().tan();
+        let (ca, sa) = (55.0 as Real).to_radians().sin_cos();
+        let (ca, sa) = (sa, ca);
+        let mut map = Vec::with_capacity(grid.len());
+        for j in 0..grid.ny {
+            for i in 0..grid.nx {
+                let [x, y] = grid.node(i, j);
+                let (xx, yy) = (x - apex[0], y - apex[1]);
+                let envelope = (-((yy - tan * xx) / 0.3).powi(2)).exp();
+                let crest = (2.0 * std::f64::consts::PI * (xx * ca + yy * sa)).cos().max(0.0).powi(4);
+                map.push(0.02 * envelope * crest);
+            }
+        }
+        let search = CuspSearch { apex, from: 1.0, to: 4.0, clearance: 0.2 };
+        let fit = cusp_line(&grid, &map, &search).expect("stations");
+        eprintln!(
+            "theta {theta:.2}: peaks {:.2} deg from {} peaks {:?}; stations through the apex {:.2}, free {:.2}",
+            fit.peaks_angle_deg,
+            fit.peaks.len(),
+            fit.peaks,
+            fit.angle_deg,
+            fit.free_angle_deg
+        );
+        assert!(fit.peaks.len() >= 2, "{:?}", fit.peaks);
+        assert!((fit.peaks_angle_deg - theta).abs() < 0.5, "{fit:?}");
+    }
+}
+
+/// A run's highest station at its first or last station is no peak; a jump or a missing
+/// station ends a run.
+#[test]
+fn a_crest_peak_is_inside_its_run() {
+    let s = [
+        (1.0, 0.5, 1.0),
+        (1.1, 0.55, 2.0),
+        (1.2, 0.6, 1.5),
+        (1.3, 0.2, 0.5),
+        (1.4, 0.25, 0.9),
+        (1.6, 0.3, 0.1),
+    ];
+    assert_eq!(crest_peaks(&s, 0.1, 0.15), vec![(1.1, 0.55, 2.0)]);
+}

@@ -58,6 +58,8 @@ pub struct SurfaceReport {
     pub search: Option<CuspSearch>,
     /// The cusp line (none without a body, or with fewer than three crests found).
     pub cusp: Option<CuspFit>,
+    /// The case's symmetry plane (the picture shows the map and its image).
+    pub mirror: Option<sph_core::SymmetryPlane>,
 }
 
 /// The still level of a case: its first open boundary's level, else the top of its highest
@@ -188,11 +190,13 @@ pub fn surface_of_run(case: &Case, run_dir: &Path, o: &SurfaceOptions) -> Result
     let count = count.to_vec();
     let cusp = search.as_ref().and_then(|s| cusp_line(&grid, &eta, s));
     let g = case.gravity.iter().map(|c| c * c).sum::<Real>().sqrt();
-    Ok(SurfaceReport { grid, eta, count, snapshots, speed, still, g, search, cusp })
+    let mirror = levels.mirror;
+    Ok(SurfaceReport { grid, eta, count, snapshots, speed, still, g, search, cusp, mirror })
 }
 
-/// Writes surface.csv (x, y, eta_m, eta_g_over_U2, samples), cusp.csv (the stations) and
-/// surface.png (the top view) into `dir`, each CSV after a `# comment` line, and returns a
+/// Writes surface.csv (x, y, eta_m, eta_g_over_U2, samples), cusp.csv (the stations, with
+/// the crests' peaks marked) and surface.png (the top view, with the map's image across a
+/// symmetry plane) into `dir`, each CSV after a `# comment` line, and returns a
 /// markdown summary.
 ///
 /// # Errors
@@ -208,6 +212,11 @@ pub fn write_surface(r: &SurfaceReport, dir: &Path, comment: &str) -> Result<Str
             let _ = writeln!(text, "{x:.5},{y:.5},{:.6e},{:.5},{}", r.eta[k], r.eta[k] * scale, r.count[k]);
             points.push((x, y));
             values.push(r.eta[k] * scale);
+            if let Some(plane) = r.mirror {
+                let image = plane.reflect_point(sph_core::Vector::<3>::new(x, y, 0.0));
+                points.push((image[0], image[1]));
+                values.push(r.eta[k] * scale);
+            }
         }
     }
     let path = dir.join("surface.csv");
@@ -223,22 +232,27 @@ pub fn write_surface(r: &SurfaceReport, dir: &Path, comment: &str) -> Result<Str
     let clip = sizes.get((0.95 * sizes.len() as Real) as usize).copied().unwrap_or(Real::INFINITY);
     let shown: Vec<Real> = values.iter().map(|v| v.clamp(-clip, clip)).collect();
     let cusp = match &r.cusp {
-        Some(c) => format!("; cusp {:.1} deg (Kelvin {:.2})", c.angle_deg, kelvin_angle_deg()),
+        Some(c) if !c.peaks.is_empty() => {
+            format!("; crest peaks {:.1} deg (Kelvin {:.2})", c.peaks_angle_deg, kelvin_angle_deg())
+        }
+        Some(c) => format!("; crests {:.1} deg (Kelvin {:.2})", c.angle_deg, kelvin_angle_deg()),
         None => String::new(),
     };
     let title = format!("mean eta g/U^2, clipped at +-{clip:.3}{cusp}");
     scatter_field_plot(&dir.join("surface.png"), &title, &points, &shown, "eta g / U^2")?;
     if let (Some(s), Some(c)) = (&r.search, &r.cusp) {
-        let mut text = format!("# {comment}\nX_m,Y_m,eta_m\n");
+        let mut text = format!("# {comment}\nX_m,Y_m,eta_m,crest_peak\n");
         for st in &c.stations {
-            let _ = writeln!(text, "{:.5},{:.5},{:.6e}", st.0, st.1, st.2);
+            let peak = u8::from(c.peaks.contains(st));
+            let _ = writeln!(text, "{:.5},{:.5},{:.6e},{peak}", st.0, st.1, st.2);
         }
         let path = dir.join("cusp.csv");
         std::fs::write(&path, text).map_err(|e| CaseError::output(&path, e))?;
         let _ = writeln!(
             md,
             "cusp line from the bow at ({:.4}, {:.4}) m, X in [{:.3}, {:.3}] m, clearance {:.3} m: {} stations; \
-             through the bow {:.2} deg (Kelvin {:.2}), free fit {:.2} deg with offset {:.3} m; RMS about the line {:.3} m",
+             through the bow {:.2} deg (Kelvin {:.2}), free fit {:.2} deg with offset {:.3} m; RMS about the line {:.3} m\n\
+             crest peaks (X, Y, eta g/U^2): {}; the line through the bow and the peaks: {:.2} deg",
             s.apex[0],
             s.apex[1],
             s.from,
@@ -249,7 +263,9 @@ pub fn write_surface(r: &SurfaceReport, dir: &Path, comment: &str) -> Result<Str
             kelvin_angle_deg(),
             c.free_angle_deg,
             c.free_offset,
-            c.rms
+            c.rms,
+            c.peaks.iter().map(|p| format!("({:.3}, {:.3}, {:.4})", p.0, p.1, p.2 * scale)).collect::<Vec<_>>().join(", "),
+            c.peaks_angle_deg
         );
     } else if r.search.is_some() {
         md.push_str("no cusp line: fewer than three crests beyond the clearance\n");
