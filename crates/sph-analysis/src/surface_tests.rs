@@ -72,7 +72,7 @@ fn a_still_tank_with_a_step_and_a_body_reads_its_elevation() {
             let eta = map[j * grid.nx + i];
             let in_footprint = x > BODY.0[0] && x < BODY.1[0] && y < BODY.1[1];
             assert_eq!(eta.is_nan(), in_footprint, "node ({x:.2}, {y:.2}): {eta}");
-            let open_edge = x < REACH || x > 0.8 - REACH || y > 0.3 - REACH;
+            let open_edge = !(REACH..=0.8 - REACH).contains(&x) || y > 0.3 - REACH;
             if in_footprint || open_edge || (x - STEP).abs() < REACH {
                 continue;
             }

@@ -12,6 +12,7 @@ pub mod artefact;
 pub mod build;
 pub mod case;
 pub mod distributed;
+pub mod hull_profile;
 pub mod overrides;
 pub mod run;
 pub mod stencils;

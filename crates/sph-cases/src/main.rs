@@ -182,6 +182,30 @@ enum Command {
         #[arg(long = "set", value_name = "FIELD=VALUE")]
         sets: Vec<String>,
     },
+    /// The wave profile along the first body from a finished run's hull-side gauges (those
+    /// with beside_walls), eta g / U^2 against 2x/L, beside a measured profile with the RMS
+    /// difference (hull_profile.csv, hull_profile.png in the run's folder).
+    Profile {
+        /// The case file the run used.
+        case: PathBuf,
+        /// The run's output folder (holding gauges.csv).
+        run: PathBuf,
+        /// Average the rows after this time, s.
+        #[arg(long, default_value_t = 0.0)]
+        from: f64,
+        /// ... and at or before this time, s (default: to the end).
+        #[arg(long)]
+        to: Option<f64>,
+        /// The measured profile: a CSV whose first two columns are 2x/L and eta g / U^2.
+        #[arg(long)]
+        reference: Option<PathBuf>,
+        /// The speed U of eta g / U^2, m/s (default as for `surface`).
+        #[arg(long)]
+        speed: Option<f64>,
+        /// The overrides the run used, FIELD=VALUE (repeatable).
+        #[arg(long = "set", value_name = "FIELD=VALUE")]
+        sets: Vec<String>,
+    },
     /// The free surface of a finished 3D run seen from above: the time-mean elevation over a
     /// grid (surface.csv, surface.png) and the cusp line of the first body's waves against
     /// Kelvin's 19.47 degrees (cusp.csv), written into the run's folder.
@@ -318,6 +342,30 @@ fn gaps(
     say!("{about}\n");
     say!("{md}");
     say!("written to {}", run.join("body_gap.csv").display());
+    Ok(())
+}
+
+fn profile(
+    case_path: PathBuf,
+    run: PathBuf,
+    window: (f64, f64),
+    reference: Option<PathBuf>,
+    speed: Option<f64>,
+    sets: Vec<String>,
+) -> Result<(), String> {
+    let case = load_case(&case_path, &sets)?;
+    let p = sph_cases::hull_profile::hull_profile(&case, &run, window, speed, reference.as_deref())
+        .map_err(|e| e.to_string())?;
+    let comment = format!(
+        "the mean over t in ({}, {}] s of the hull-side gauges, made by: {}",
+        window.0,
+        window.1,
+        command_line()
+    );
+    let summary =
+        sph_cases::hull_profile::write_hull_profile(&p, &run, &comment).map_err(|e| e.to_string())?;
+    say!("{summary}");
+    say!("written to {}", run.join("hull_profile.csv").display());
     Ok(())
 }
 
@@ -651,6 +699,9 @@ fn main() -> ExitCode {
         }
         Command::Waves { case, run, from, to, out, sets } => done(waves(case, run, from, to, out, sets)),
         Command::Gaps { case, run, from, to, sets } => done(gaps(case, run, from, to, sets)),
+        Command::Profile { case, run, from, to, reference, speed, sets } => {
+            done(profile(case, run, (from, to.unwrap_or(f64::INFINITY)), reference, speed, sets))
+        }
         Command::Surface { case, run, from, to, spacing, speed, cusp_from, cusp_to, clearance, sets } => {
             let to = to.unwrap_or(f64::INFINITY);
             let options = sph_cases::surface::SurfaceOptions {

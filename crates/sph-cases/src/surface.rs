@@ -64,7 +64,7 @@ pub struct SurfaceReport {
 
 /// The still level of a case: its first open boundary's level, else the top of its highest
 /// fluid block.
-fn still_level(case: &Case) -> Real {
+pub(crate) fn still_level(case: &Case) -> Real {
     match case.geometry.open_boundaries.first() {
         Some(b) => b.level,
         None => case
@@ -77,7 +77,7 @@ fn still_level(case: &Case) -> Real {
 }
 
 /// The speed of eta g / U^2: asked, the force coefficients', or the first inlet's.
-fn speed_of(case: &Case, asked: Option<Real>) -> Result<Real, CaseError> {
+pub(crate) fn speed_of(case: &Case, asked: Option<Real>) -> Result<Real, CaseError> {
     let inlet =
         case.geometry.open_boundaries.iter().find(|b| b.kind == OpenKind::Inlet).and_then(|b| {
             match &b.velocity {
@@ -134,7 +134,7 @@ fn search_of(case: &Case, grid: &Grid, o: &SurfaceOptions) -> Result<Option<Cusp
         to: o.cusp_to.unwrap_or(end),
         clearance: o.clearance.unwrap_or(0.5 * (hi[1] - lo[1]) + 3.0 * case.dp),
     };
-    if !(search.from < search.to) {
+    if search.from >= search.to || search.from.is_nan() || search.to.is_nan() {
         return Err(CaseError::invalid(
             "--cusp-from",
             search.from,
@@ -284,7 +284,7 @@ mod tests {
     /// decides; two nodes 2 mm inside the waterline are unmasked and read 0.24 dp high). The
     /// worst node in the water, 0.08 dp, is 4.5 mm off the hull's side near the stern, where
     /// the lattice's hull is a staircase that the beside-walls fraction takes out only
-    /// approximately. A 2D case is refused by name.
+    /// approximately. A 2D case and bad options are refused by name.
     #[test]
     fn the_still_start_of_the_wigley_case_reads_flat_with_the_hull_masked() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases");
@@ -329,6 +329,14 @@ mod tests {
         let csv = std::fs::read_to_string(run.join("surface.csv")).unwrap();
         assert_eq!(csv.lines().count(), 2 + 150 * 30);
         assert!(run.join("surface.png").exists());
+        for (bad, field) in [
+            (SurfaceOptions { spacing: Some(0.0), ..o }, "--spacing"),
+            (SurfaceOptions { speed: Some(Real::NAN), ..o }, "--speed"),
+            (SurfaceOptions { cusp_from: Some(3.0), cusp_to: Some(1.0), ..o }, "--cusp-from"),
+        ] {
+            let e = surface_of_run(&case, &run, &bad).unwrap_err().to_string();
+            assert!(e.contains(field), "{e}");
+        }
         let flat = Case::from_file(&dir.join("dam_break_2d.ron")).unwrap();
         let e = surface_of_run(&flat, &run, &o).unwrap_err().to_string();
         assert!(e.contains("dimension") && e.contains('2'), "{e}");
