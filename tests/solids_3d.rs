@@ -57,7 +57,9 @@ fn still_water_in_3d_is_hydrostatic_and_at_rest() {
 /// R/dp = 4). V_l itself is within 6% of 4/3 pi R^3: the lattice count of a ball of radius
 /// 4 dp ranges over -5.3% .. +5.9% with the centre's offset. The loads are averaged over
 /// 0.3-0.5 s; the horizontal load and the viscous part must vanish (within 1% of the load).
-fn sphere_buoyancy(boundary: &str) {
+///
+/// Returns the gap ratio G around the sphere at the end (0.5 s), `sph_analysis::gaps3d`.
+fn sphere_buoyancy(boundary: &str) -> f64 {
     let text = std::fs::read_to_string(common::root().join("cases/still_water_3d.ron")).unwrap();
     let text = text
         .replace(
@@ -78,6 +80,8 @@ fn sphere_buoyancy(boundary: &str) {
         (volume / sphere - 1.0).abs() < 0.06,
         "lattice volume {volume} m^3 against the sphere's {sphere}"
     );
+    let start =
+        sph_cases::artefact::measure_bodies_3d(&case, &solver.own_particles()).unwrap().surfaces[0].gap_ratio;
     let (mut impulse, mut parts, mut span) = ([0.0; 3], [0.0; 2], 0.0);
     while solver.time() < case.end_time {
         solver.step().unwrap();
@@ -108,11 +112,27 @@ fn sphere_buoyancy(boundary: &str) {
     assert!((pressure / archimedes - 1.0).abs() < 0.02, "{boundary}: pressure part {pressure} N");
     assert!(viscous.abs() < 0.01 * archimedes, "{boundary}: viscous part {viscous} N");
     assert!(f[0].hypot(f[1]) < 0.01 * archimedes, "{boundary}: horizontal load {:?}", &f[..2]);
+    let gaps = sph_cases::artefact::measure_bodies_3d(&case, &solver.own_particles()).unwrap();
+    let sphere = &gaps.surfaces[0];
+    eprintln!(
+        "{boundary}: gap ratio G = {:.3} (at the start {start:.3}), t_eff/t = {:.3}; by facing {:?}",
+        sphere.gap_ratio,
+        sphere.thickness_ratio.unwrap(),
+        gaps.bins
+            .iter()
+            .map(|b| (b.bin.as_str(), (b.gap_ratio * 1000.0).round() / 1000.0, b.samples))
+            .collect::<Vec<_>>()
+    );
+    sphere.gap_ratio
 }
 
+/// With mDBC the gap around the sphere stays below 0.3 h, the bound the 2D artefact tests put
+/// on mDBC and Adami around bodies (tests/boundaries.rs). At rest all three models keep the
+/// lattice's own G = -0.077 to 0.5 s (docs/boundaries.md): no flow opens a gap here.
 #[test]
 fn a_submerged_sphere_feels_archimedes_buoyancy_with_mdbc() {
-    sphere_buoyancy("Mdbc");
+    let g = sphere_buoyancy("Mdbc");
+    assert!(g.abs() < 0.3, "mDBC gap ratio {g}");
 }
 
 /// The other two wall models (2.3 minutes together on two cores): `cargo test --release -p
@@ -120,8 +140,10 @@ fn a_submerged_sphere_feels_archimedes_buoyancy_with_mdbc() {
 #[test]
 #[ignore]
 fn a_submerged_sphere_feels_archimedes_buoyancy_with_dynamic_and_adami_walls() {
-    sphere_buoyancy("Dynamic");
-    sphere_buoyancy("Adami");
+    for boundary in ["Dynamic", "Adami"] {
+        let g = sphere_buoyancy(boundary);
+        assert!(g.abs() < 0.3, "{boundary} gap ratio {g}");
+    }
 }
 
 /// A half Wigley hull (L = 0.3 m, its centre plane on the tank's side wall y = 0) laid out at

@@ -14,7 +14,7 @@
 //!   is measured the same way);
 //!
 //! The Poiseuille velocity error of a channel is in [`crate::poiseuille`]. Everything here is
-//! 2D: bodies exist in 2D only.
+//! 2D; the gaps around 3D bodies are in [`crate::gaps3d`].
 
 use crate::AnalysisError;
 use sph_boundary::interpolation::{interpolate, FluidView, Order};
@@ -180,14 +180,18 @@ pub struct StillFluid {
 }
 
 /// Cell list over the particles of `p` with the given radius.
-fn cells(p: &ParticleSet<2>, radius: Real) -> Result<CellList<2>, AnalysisError> {
-    let mut c = CellList::<2>::new();
+pub(crate) fn cells<const D: usize>(p: &ParticleSet<D>, radius: Real) -> Result<CellList<D>, AnalysisError> {
+    let mut c = CellList::<D>::new();
     c.update(p.positions(), radius)?;
     Ok(c)
 }
 
 /// Distance to the centre of the fluid particle nearest to `s` (within the search radius).
-fn nearest_fluid(c: &CellList<2>, p: &ParticleSet<2>, s: &Vector<2>) -> Option<usize> {
+pub(crate) fn nearest_fluid<const D: usize>(
+    c: &CellList<D>,
+    p: &ParticleSet<D>,
+    s: &Vector<D>,
+) -> Option<usize> {
     let kind = p.kinds();
     let mut best: Option<(usize, Real)> = None;
     c.for_each_within(p.positions(), s, |j, _, r2| {

@@ -7,6 +7,7 @@
 //! - [`hydrostatic`]: the pressure profile of a tank at rest against rho0 g (H - z);
 //! - [`poiseuille`]: start-up Poiseuille flow and the velocity error of a channel;
 //! - [`gaps`]: the boundary-layer artefact (gap ratio G, t_eff / t, wall-pressure error);
+//! - [`gaps3d`]: the gap ratio and t_eff / t around 3D bodies;
 //! - [`waves`]: free-surface elevation, wave trains and their linear-theory amplitudes;
 //! - [`wave_train`]: the steady train behind a foil against linear theory, with its current;
 //! - [`current`]: the time-averaged velocity field and the current a wave train rides on;
@@ -25,6 +26,7 @@ pub mod current;
 pub mod fit;
 pub mod front;
 pub mod gaps;
+pub mod gaps3d;
 pub mod gauge;
 pub mod hydrostatic;
 pub mod loads;

@@ -63,6 +63,31 @@ pub fn measure_bodies(case: &Case, particles: &ParticleSet<2>) -> Result<BodyGap
     Ok(gaps::measure_bodies(&gap_bodies(case)?, resolution(case), particles)?)
 }
 
+/// The gaps around the bodies of a 3D case on one snapshot (`sph_analysis::gaps3d`), below
+/// the case's still level less 2h and above its floor.
+pub fn measure_bodies_3d(case: &Case, particles: &ParticleSet<3>) -> Result<BodyGaps, CaseError> {
+    if case.dimension != 3 {
+        return Err(CaseError::invalid("dimension", case.dimension, "3 (the gaps around 3D bodies)"));
+    }
+    let solids = case
+        .geometry
+        .bodies
+        .iter()
+        .enumerate()
+        .map(|(b, body)| {
+            body.solid()
+                .map_err(|e| CaseError::invalid(format!("geometry.bodies[{b}]"), "the body", e.to_string()))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let named: Vec<(&dyn sph_geometry::Shape3, String)> = solids.iter().map(|s| (&**s, s.label())).collect();
+    let water = sph_analysis::gaps3d::Water {
+        level: crate::surface::still_level(case),
+        floor: case.geometry.tank_min[2],
+        mirror: case.symmetry_plane(),
+    };
+    Ok(sph_analysis::gaps3d::measure_bodies_3d(&named, resolution(case), water, particles)?)
+}
+
 /// The bodies of a 2D case for the gap measures, each at the spacing of its walls (the finest
 /// level of refinement that holds it, [`build::refine::body_wall_spacings`]).
 fn gap_bodies(case: &Case) -> Result<Vec<GapBody>, CaseError> {

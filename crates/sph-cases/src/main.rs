@@ -165,7 +165,7 @@ enum Command {
         #[arg(long, default_value_t = 1.5)]
         h_over_dp: f64,
     },
-    /// Measure the gap ratio G and t_eff / t around the bodies of a finished 2D run from its
+    /// Measure the gap ratio G and t_eff / t around the bodies of a finished 2D or 3D run from its
     /// VTK snapshots (the artefact measure, in flow); writes body_gap.csv into the run folder.
     Gaps {
         /// The case file the run used.

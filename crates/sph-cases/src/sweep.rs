@@ -405,7 +405,7 @@ fn window_load(run_dir: &Path, from: Real, to: Real) -> Result<[Real; 2], CaseEr
     Ok([mean(cx), mean(cy)])
 }
 
-/// The gaps around the bodies of a finished 2D run, averaged over its VTK snapshots at
+/// The gaps around the bodies of a finished 2D or 3D run, averaged over its VTK snapshots at
 /// times in [`from`, `to`] (s; `to` may be infinite): reads `run_dir/particles.pvd`. Returns the average and the number
 /// of snapshots.
 ///
@@ -419,10 +419,17 @@ pub fn gaps_of_run(
     to: Real,
 ) -> Result<(BodyGaps, usize), CaseError> {
     let mut measures = Vec::new();
-    let (n, times) = visit_snapshots::<2>(run_dir, from, to, |particles| {
-        measures.push(artefact::measure_bodies(case, particles)?);
-        Ok(())
-    })?;
+    let (n, times) = if case.dimension == 3 {
+        visit_snapshots::<3>(run_dir, from, to, |particles| {
+            measures.push(artefact::measure_bodies_3d(case, particles)?);
+            Ok(())
+        })?
+    } else {
+        visit_snapshots::<2>(run_dir, from, to, |particles| {
+            measures.push(artefact::measure_bodies(case, particles)?);
+            Ok(())
+        })?
+    };
     let last = times.last().copied().unwrap_or(Real::NAN);
     let gaps = BodyGaps::average(&measures).ok_or_else(|| {
         CaseError::invalid(
