@@ -81,7 +81,7 @@ pub fn measure_bodies_3d(case: &Case, particles: &ParticleSet<3>) -> Result<Body
         .collect::<Result<Vec<_>, _>>()?;
     let named: Vec<(&dyn sph_geometry::Shape3, String)> = solids.iter().map(|s| (&**s, s.label())).collect();
     let water = sph_analysis::gaps3d::Water {
-        level: crate::surface::still_level(case),
+        level: case.still_level(),
         floor: case.geometry.tank_min[2],
         mirror: case.symmetry_plane(),
     };

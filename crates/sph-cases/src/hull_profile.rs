@@ -4,7 +4,7 @@
 //! hull_profile.csv and hull_profile.png.
 
 use crate::case::Case;
-use crate::surface::{speed_of, still_level};
+use crate::surface::speed_of;
 use crate::CaseError;
 use sph_analysis::fit::interpolate;
 use sph_core::Real;
@@ -58,7 +58,7 @@ pub fn hull_profile(
         ));
     }
     let speed = speed_of(case, speed)?;
-    let still = still_level(case);
+    let still = case.still_level();
     let table = CsvTable::read(&run_dir.join("gauges.csv"))?;
     let t = table.column("t")?;
     let rows: Vec<&Vec<Real>> = table.rows.iter().filter(|r| r[t] > window.0 && r[t] <= window.1).collect();

@@ -62,20 +62,6 @@ pub struct SurfaceReport {
     pub mirror: Option<sph_core::SymmetryPlane>,
 }
 
-/// The still level of a case: its first open boundary's level, else the top of its highest
-/// fluid block.
-pub(crate) fn still_level(case: &Case) -> Real {
-    match case.geometry.open_boundaries.first() {
-        Some(b) => b.level,
-        None => case
-            .geometry
-            .fluid
-            .iter()
-            .filter_map(|f| f.max.last().copied())
-            .fold(Real::NEG_INFINITY, Real::max),
-    }
-}
-
 /// The speed of eta g / U^2: asked, the force coefficients', or the first inlet's.
 pub(crate) fn speed_of(case: &Case, asked: Option<Real>) -> Result<Real, CaseError> {
     let inlet =
@@ -165,7 +151,7 @@ pub fn surface_of_run(case: &Case, run_dir: &Path, o: &SurfaceOptions) -> Result
     let grid = grid_of(case, o.spacing)?;
     let speed = speed_of(case, o.speed)?;
     let search = search_of(case, &grid, o)?;
-    let still = still_level(case);
+    let still = case.still_level();
     let levels = Levels {
         floor: case.geometry.tank_min[2],
         still,

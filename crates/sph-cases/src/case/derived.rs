@@ -86,6 +86,20 @@ impl Case {
         support * (1 + neighbourhoods as usize + stages as usize) as Real
     }
 
+    /// The still level, m: the first open boundary's level, else the top of the highest fluid
+    /// block (the level the surface map and the hull profile measure elevations from).
+    pub fn still_level(&self) -> Real {
+        match self.geometry.open_boundaries.first() {
+            Some(b) => b.level,
+            None => self
+                .geometry
+                .fluid
+                .iter()
+                .filter_map(|f| f.max.last().copied())
+                .fold(Real::NEG_INFINITY, Real::max),
+        }
+    }
+
     /// The case's symmetry plane (`geometry.symmetry_plane`), with the tank on its domain side.
     pub fn symmetry_plane(&self) -> Option<sph_core::SymmetryPlane> {
         let face = self.geometry.symmetry_plane?;
