@@ -117,6 +117,18 @@ mod tests {
     use sph_core::{NewParticle, ParticleKind};
     use sph_geometry::Sphere;
 
+    fn push_fluid(p: &mut ParticleSet<3>, position: Vector<3>, h: Real) {
+        p.push(NewParticle {
+            position,
+            velocity: Vector::<3>::zeros(),
+            mass: 1.0,
+            density: 1000.0,
+            pressure: 0.0,
+            smoothing_length: h,
+            kind: ParticleKind::Fluid,
+        });
+    }
+
     /// Fluid particles on a spherical shell at distance `gap` from a sphere's surface (and a
     /// second shell dp further out): G comes back as (gap - dp/2) / h, so the fluid at dp/2
     /// reads G = 0 and one a further h out reads G = 1; the samples cover the sphere in the
@@ -138,15 +150,7 @@ mod tests {
                     let z = 1.0 - 2.0 * (k as Real + 0.5) / n as Real;
                     let phi = k as Real * std::f64::consts::PI * (3.0 - (5.0 as Real).sqrt());
                     let rho = (1.0 - z * z).sqrt();
-                    p.push(NewParticle {
-                        position: Vector::<3>::new(rho * phi.cos(), rho * phi.sin(), z) * shell,
-                        velocity: Vector::<3>::zeros(),
-                        mass: 1.0,
-                        density: 1000.0,
-                        pressure: 0.0,
-                        smoothing_length: h,
-                        kind: ParticleKind::Fluid,
-                    });
+                    push_fluid(&mut p, Vector::<3>::new(rho * phi.cos(), rho * phi.sin(), z) * shell, h);
                 }
             }
             let m = measure_bodies_3d(&[(&sphere, "sphere".into())], res, water, &p).unwrap();
@@ -168,15 +172,7 @@ mod tests {
         // A plane through the centre leaves half the samples.
         let plane = SymmetryPlane { axis: 1, at: 0.0, domain_above: true };
         let (mut p, full) = (ParticleSet::<3>::new(), Water { level: 1.0, floor: -1.0, mirror: None });
-        p.push(NewParticle {
-            position: Vector::<3>::new(0.0, 0.0, r + 0.5 * dp),
-            velocity: Vector::<3>::zeros(),
-            mass: 1.0,
-            density: 1000.0,
-            pressure: 0.0,
-            smoothing_length: h,
-            kind: ParticleKind::Fluid,
-        });
+        push_fluid(&mut p, Vector::<3>::new(0.0, 0.0, r + 0.5 * dp), h);
         let big = Resolution { support: 100.0, ..res };
         let whole: usize = measure_bodies_3d(&[(&sphere, "s".into())], big, full, &p)
             .unwrap()

@@ -137,7 +137,7 @@ pub(crate) fn level_beside_walls_of<const D: usize, K: Kernel<D>>(
 /// where `phi` first falls below 1/2, interpolated between the two points around the crossing
 /// (0 where it starts below 1/2). `reach` is the highest fluid particle plus the support:
 /// above it the fraction is zero, so the scan ends there.
-pub(crate) fn scan(gauge: &Gauge<'_>, reach: Real, phi_at: impl Fn(Real) -> Real) -> Real {
+fn scan(gauge: &Gauge<'_>, reach: Real, phi_at: impl Fn(Real) -> Real) -> Real {
     let step = gauge.step.max(1e-6 * gauge.dp);
     let start = gauge.floor + 0.5 * gauge.dp;
     let (mut z, mut phi) = (start, phi_at(start));

@@ -69,16 +69,7 @@ pub fn measure_bodies_3d(case: &Case, particles: &ParticleSet<3>) -> Result<Body
     if case.dimension != 3 {
         return Err(CaseError::invalid("dimension", case.dimension, "3 (the gaps around 3D bodies)"));
     }
-    let solids = case
-        .geometry
-        .bodies
-        .iter()
-        .enumerate()
-        .map(|(b, body)| {
-            body.solid()
-                .map_err(|e| CaseError::invalid(format!("geometry.bodies[{b}]"), "the body", e.to_string()))
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let solids = case.body_solids()?;
     let named: Vec<(&dyn sph_geometry::Shape3, String)> = solids.iter().map(|s| (&**s, s.label())).collect();
     let water = sph_analysis::gaps3d::Water {
         level: case.still_level(),

@@ -41,13 +41,14 @@ pub fn hull_profile(
     speed: Option<Real>,
     reference: Option<&Path>,
 ) -> Result<HullProfile, CaseError> {
-    let body = case.geometry.bodies.first().ok_or_else(|| {
-        CaseError::invalid("geometry.bodies", "[]", "a body whose profile the hull-side gauges read")
-    })?;
-    let (lo, hi) = body
-        .solid()
-        .map_err(|e| CaseError::invalid("geometry.bodies[0]", "the body", e.to_string()))?
-        .bounds();
+    if case.geometry.bodies.is_empty() {
+        return Err(CaseError::invalid(
+            "geometry.bodies",
+            "[]",
+            "a body whose profile the hull-side gauges read",
+        ));
+    }
+    let (lo, hi) = case.body_solid(0)?.bounds();
     let (mid, length) = (0.5 * (lo[0] + hi[0]), hi[0] - lo[0]);
     let gauges: Vec<_> = case.gauges.iter().filter(|g| g.beside_walls).collect();
     if gauges.is_empty() {

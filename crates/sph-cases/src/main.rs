@@ -168,58 +168,28 @@ enum Command {
     /// Measure the gap ratio G and t_eff / t around the bodies of a finished 2D or 3D run from its
     /// VTK snapshots (the artefact measure, in flow); writes body_gap.csv into the run folder.
     Gaps {
-        /// The case file the run used.
-        case: PathBuf,
-        /// The run's output folder (holding particles.pvd).
-        run: PathBuf,
-        /// Average the snapshots at or after this time, s.
-        #[arg(long, default_value_t = 0.0)]
-        from: f64,
-        /// ... and at or before this time, s (default: to the end).
-        #[arg(long)]
-        to: Option<f64>,
-        /// The overrides the run used, FIELD=VALUE (repeatable).
-        #[arg(long = "set", value_name = "FIELD=VALUE")]
-        sets: Vec<String>,
+        #[command(flatten)]
+        run: FinishedRun,
     },
     /// The wave profile along the first body from a finished run's hull-side gauges (those
     /// with beside_walls), eta g / U^2 against 2x/L, beside a measured profile with the RMS
     /// difference (hull_profile.csv, hull_profile.png in the run's folder).
     Profile {
-        /// The case file the run used.
-        case: PathBuf,
-        /// The run's output folder (holding gauges.csv).
-        run: PathBuf,
-        /// Average the rows after this time, s.
-        #[arg(long, default_value_t = 0.0)]
-        from: f64,
-        /// ... and at or before this time, s (default: to the end).
-        #[arg(long)]
-        to: Option<f64>,
+        #[command(flatten)]
+        run: FinishedRun,
         /// The measured profile: a CSV whose first two columns are 2x/L and eta g / U^2.
         #[arg(long)]
         reference: Option<PathBuf>,
         /// The speed U of eta g / U^2, m/s (default as for `surface`).
         #[arg(long)]
         speed: Option<f64>,
-        /// The overrides the run used, FIELD=VALUE (repeatable).
-        #[arg(long = "set", value_name = "FIELD=VALUE")]
-        sets: Vec<String>,
     },
     /// The free surface of a finished 3D run seen from above: the time-mean elevation over a
     /// grid (surface.csv, surface.png) and the cusp line of the first body's waves against
     /// Kelvin's 19.47 degrees (cusp.csv), written into the run's folder.
     Surface {
-        /// The case file the run used.
-        case: PathBuf,
-        /// The run's output folder (holding particles.pvd).
-        run: PathBuf,
-        /// Average the snapshots at or after this time, s.
-        #[arg(long, default_value_t = 0.0)]
-        from: f64,
-        /// ... and at or before this time, s (default: to the end).
-        #[arg(long)]
-        to: Option<f64>,
+        #[command(flatten)]
+        run: FinishedRun,
         /// Node spacing of the map, m (default the case's dp).
         #[arg(long)]
         spacing: Option<f64>,
@@ -237,10 +207,39 @@ enum Command {
         /// breadth and 3 dp).
         #[arg(long)]
         clearance: Option<f64>,
-        /// The overrides the run used, FIELD=VALUE (repeatable).
-        #[arg(long = "set", value_name = "FIELD=VALUE")]
-        sets: Vec<String>,
     },
+}
+
+/// A finished run and the window of time a command reads of it (`gaps`, `profile`,
+/// `surface`).
+#[derive(clap::Args)]
+struct FinishedRun {
+    /// The case file the run used.
+    case: PathBuf,
+    /// The run's output folder (holding particles.pvd, gauges.csv).
+    run: PathBuf,
+    /// Start of the window, s: the snapshots at or after it (`gaps`, `surface`), the rows of
+    /// gauges.csv after it (`profile`).
+    #[arg(long, default_value_t = 0.0)]
+    from: f64,
+    /// ... and its end, s, at or before which (default: to the end).
+    #[arg(long)]
+    to: Option<f64>,
+    /// The overrides the run used, FIELD=VALUE (repeatable).
+    #[arg(long = "set", value_name = "FIELD=VALUE")]
+    sets: Vec<String>,
+}
+
+impl FinishedRun {
+    /// The case file with its overrides.
+    fn load(&self) -> Result<sph_cases::case::Case, String> {
+        load_case(&self.case, &self.sets)
+    }
+
+    /// The end of the window, s (infinite: to the end of the run).
+    fn end(&self) -> f64 {
+        self.to.unwrap_or(f64::INFINITY)
+    }
 }
 
 fn load_case(case: &std::path::Path, sets: &[String]) -> Result<sph_cases::case::Case, String> {
@@ -323,17 +322,10 @@ fn current_line(w: &sph_analysis::wave_train::WaveReport) -> String {
     )
 }
 
-fn gaps(
-    case_path: PathBuf,
-    run: PathBuf,
-    from: f64,
-    to: Option<f64>,
-    sets: Vec<String>,
-) -> Result<(), String> {
-    let case = load_case(&case_path, &sets)?;
-    let (g, n) = sph_cases::sweep::gaps_of_run(&case, &run, from, to.unwrap_or(f64::INFINITY))
-        .map_err(|e| e.to_string())?;
-    let window = to.map_or(format!("t >= {from} s"), |to| format!("{from} s <= t <= {to} s"));
+fn gaps(r: FinishedRun) -> Result<(), String> {
+    let (case, run, from) = (r.load()?, &r.run, r.from);
+    let (g, n) = sph_cases::sweep::gaps_of_run(&case, run, from, r.end()).map_err(|e| e.to_string())?;
+    let window = r.to.map_or(format!("t >= {from} s"), |to| format!("{from} s <= t <= {to} s"));
     let about = format!("boundary {}, {n} snapshots at {window}", case.boundary.as_str());
     let comment =
         format!("gap ratio per bin around the bodies in flow, {about}, made by: {}", command_line());
@@ -345,16 +337,9 @@ fn gaps(
     Ok(())
 }
 
-fn profile(
-    case_path: PathBuf,
-    run: PathBuf,
-    window: (f64, f64),
-    reference: Option<PathBuf>,
-    speed: Option<f64>,
-    sets: Vec<String>,
-) -> Result<(), String> {
-    let case = load_case(&case_path, &sets)?;
-    let p = sph_cases::hull_profile::hull_profile(&case, &run, window, speed, reference.as_deref())
+fn profile(r: FinishedRun, reference: Option<PathBuf>, speed: Option<f64>) -> Result<(), String> {
+    let (case, run, window) = (r.load()?, &r.run, (r.from, r.end()));
+    let p = sph_cases::hull_profile::hull_profile(&case, run, window, speed, reference.as_deref())
         .map_err(|e| e.to_string())?;
     let comment = format!(
         "the mean over t in ({}, {}] s of the hull-side gauges, made by: {}",
@@ -363,23 +348,19 @@ fn profile(
         command_line()
     );
     let summary =
-        sph_cases::hull_profile::write_hull_profile(&p, &run, &comment).map_err(|e| e.to_string())?;
+        sph_cases::hull_profile::write_hull_profile(&p, run, &comment).map_err(|e| e.to_string())?;
     say!("{summary}");
     say!("written to {}", run.join("hull_profile.csv").display());
     Ok(())
 }
 
-fn surface(
-    case_path: PathBuf,
-    run: PathBuf,
-    options: sph_cases::surface::SurfaceOptions,
-    sets: Vec<String>,
-) -> Result<(), String> {
-    let case = load_case(&case_path, &sets)?;
-    let report = sph_cases::surface::surface_of_run(&case, &run, &options).map_err(|e| e.to_string())?;
+fn surface(r: FinishedRun, options: sph_cases::surface::SurfaceOptions) -> Result<(), String> {
+    let (case, run) = (r.load()?, &r.run);
+    let options = sph_cases::surface::SurfaceOptions { from: r.from, to: r.end(), ..options };
+    let report = sph_cases::surface::surface_of_run(&case, run, &options).map_err(|e| e.to_string())?;
     let comment =
         format!("time-mean free surface over {} snapshots, made by: {}", report.snapshots, command_line());
-    let md = sph_cases::surface::write_surface(&report, &run, &comment).map_err(|e| e.to_string())?;
+    let md = sph_cases::surface::write_surface(&report, run, &comment).map_err(|e| e.to_string())?;
     say!("{md}");
     say!("written to {}", run.join("surface.csv").display());
     Ok(())
@@ -698,22 +679,18 @@ fn main() -> ExitCode {
             done(sweep(case, submergences, out, sets, quiet, threads, reuse))
         }
         Command::Waves { case, run, from, to, out, sets } => done(waves(case, run, from, to, out, sets)),
-        Command::Gaps { case, run, from, to, sets } => done(gaps(case, run, from, to, sets)),
-        Command::Profile { case, run, from, to, reference, speed, sets } => {
-            done(profile(case, run, (from, to.unwrap_or(f64::INFINITY)), reference, speed, sets))
-        }
-        Command::Surface { case, run, from, to, spacing, speed, cusp_from, cusp_to, clearance, sets } => {
-            let to = to.unwrap_or(f64::INFINITY);
+        Command::Gaps { run } => done(gaps(run)),
+        Command::Profile { run, reference, speed } => done(profile(run, reference, speed)),
+        Command::Surface { run, spacing, speed, cusp_from, cusp_to, clearance } => {
             let options = sph_cases::surface::SurfaceOptions {
-                from,
-                to,
                 spacing,
                 speed,
                 cusp_from,
                 cusp_to,
                 clearance,
+                ..Default::default()
             };
-            done(surface(case, run, options, sets))
+            done(surface(run, options))
         }
         Command::Stencils { h_over_dp } => {
             if (0.5..=3.0).contains(&h_over_dp) {

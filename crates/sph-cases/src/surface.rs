@@ -4,7 +4,7 @@
 //! against Kelvin's 19.47 degrees, written as cusp.csv.
 
 use crate::case::{BufferVelocityConfig, Case, KernelName, OpenKind};
-use crate::sweep::visit_snapshots;
+use crate::sweep::{no_snapshot, visit_snapshots};
 use crate::CaseError;
 use sph_analysis::surface::{
     cusp_line, elevation_map, kelvin_angle_deg, CuspFit, CuspSearch, Grid, Levels, MeanMap,
@@ -107,11 +107,10 @@ fn grid_of(case: &Case, spacing: Option<Real>) -> Result<Grid, CaseError> {
 /// The cusp search around the first body: its bow (the upstream end of its bounds, on the
 /// centre of its breadth) and the options' range and clearance.
 fn search_of(case: &Case, grid: &Grid, o: &SurfaceOptions) -> Result<Option<CuspSearch>, CaseError> {
-    let Some(body) = case.geometry.bodies.first() else { return Ok(None) };
-    let (lo, hi) = body
-        .solid()
-        .map_err(|e| CaseError::invalid("geometry.bodies[0]", "the body", e.to_string()))?
-        .bounds();
+    if case.geometry.bodies.is_empty() {
+        return Ok(None);
+    }
+    let (lo, hi) = case.body_solid(0)?.bounds();
     let apex = [lo[0], 0.5 * (lo[1] + hi[1])];
     let end = grid.node(grid.nx.saturating_sub(1), 0)[0] - apex[0];
     let search = CuspSearch {
@@ -165,12 +164,7 @@ pub fn surface_of_run(case: &Case, run_dir: &Path, o: &SurfaceOptions) -> Result
         Ok(())
     })?;
     if snapshots == 0 {
-        let last = times.last().copied().unwrap_or(Real::NAN);
-        return Err(CaseError::invalid(
-            "--from",
-            o.from,
-            format!("a window with a snapshot (the last is at {last} s)"),
-        ));
+        return Err(no_snapshot(o.from, &times));
     }
     let (eta, count) = mean.mean();
     let count = count.to_vec();

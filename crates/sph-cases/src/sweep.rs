@@ -430,15 +430,19 @@ pub fn gaps_of_run(
             Ok(())
         })?
     };
-    let last = times.last().copied().unwrap_or(Real::NAN);
-    let gaps = BodyGaps::average(&measures).ok_or_else(|| {
-        CaseError::invalid(
-            "--from",
-            from,
-            format!("a window [--from, --to] with a snapshot (the last is at {last} s)"),
-        )
-    })?;
+    let gaps = BodyGaps::average(&measures).ok_or_else(|| no_snapshot(from, &times))?;
     Ok((gaps, n))
+}
+
+/// The error for a window [`from`, `to`] of a run that holds no snapshot, given the times of
+/// all the run's snapshots.
+pub(crate) fn no_snapshot(from: Real, times: &[Real]) -> CaseError {
+    let last = times.last().copied().unwrap_or(Real::NAN);
+    CaseError::invalid(
+        "--from",
+        from,
+        format!("a window [--from, --to] with a snapshot (the last is at {last} s)"),
+    )
 }
 
 /// Writes body_gap.csv (a `# comment` line, then `surface, bin, mean_distance_m, gap_ratio,

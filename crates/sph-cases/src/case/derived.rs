@@ -89,15 +89,7 @@ impl Case {
     /// The still level, m: the first open boundary's level, else the top of the highest fluid
     /// block (the level the surface map and the hull profile measure elevations from).
     pub fn still_level(&self) -> Real {
-        match self.geometry.open_boundaries.first() {
-            Some(b) => b.level,
-            None => self
-                .geometry
-                .fluid
-                .iter()
-                .filter_map(|f| f.max.last().copied())
-                .fold(Real::NEG_INFINITY, Real::max),
-        }
+        self.geometry.open_boundaries.first().map_or_else(|| self.fluid_top(), |b| b.level)
     }
 
     /// The case's symmetry plane (`geometry.symmetry_plane`), with the tank on its domain side.
@@ -145,6 +137,18 @@ impl Case {
                     .map_err(|e| CaseError::invalid(format!("geometry.bodies[{b}]"), "-", e.to_string()))
             })
             .collect()
+    }
+
+    /// The solid of body `b` (3D), the error naming the body.
+    pub fn body_solid(&self, b: usize) -> Result<Box<dyn sph_geometry::Shape3>, CaseError> {
+        let field = format!("geometry.bodies[{b}]");
+        let body = self.geometry.bodies.get(b).ok_or_else(|| CaseError::invalid(&field, "none", "a body"))?;
+        body.solid().map_err(|e| CaseError::invalid(field, "the body", e.to_string()))
+    }
+
+    /// The solids of every body (3D), as [`Self::body_shapes`] gives the 2D outlines.
+    pub fn body_solids(&self) -> Result<Vec<Box<dyn sph_geometry::Shape3>>, CaseError> {
+        (0..self.geometry.bodies.len()).map(|b| self.body_solid(b)).collect()
     }
 
     /// The height of the highest fluid block's top, m: the still level of a tank.
