@@ -14,7 +14,7 @@
 //! the positions, so results do not depend on the number of threads.
 
 use crate::diffusion::DensityDiffusion;
-use crate::gather::{Aux, GatherContext};
+use crate::gather::{Aux, GatherContext, Scratch};
 use crate::loads::{BodyLoad, LoadSensor};
 use crate::rhs::{Derivatives, ForceModel, ModelNames};
 use crate::shifting::{ShiftContext, Shifting};
@@ -227,6 +227,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
             walls_feel_tension: self.boundary.walls_feel_tension(),
             periodicity: self.params.periodicity,
             periodic: self.params.periodicity.is_periodic(),
+            uniform_h: particles.min_smoothing_length() == particles.max_smoothing_length(),
         }
     }
 
@@ -239,13 +240,8 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
             .into_par_iter()
             .with_min_len(256)
             .enumerate()
-            .for_each(|(i, (drho, acc, xsph, mu))| match ctx.kind[i] {
-                ParticleKind::Fluid => (*drho, *acc, *xsph, *mu) = ctx.fluid_rates(i),
-                ParticleKind::Boundary if walls_evolve => {
-                    (*drho, *acc, *xsph, *mu) =
-                        (ctx.wall_rate(i), Vector::<D>::zeros(), Vector::<D>::zeros(), 0.0)
-                }
-                _ => (*drho, *acc, *xsph, *mu) = (0.0, Vector::<D>::zeros(), Vector::<D>::zeros(), 0.0),
+            .for_each_init(Box::<Scratch<D>>::default, |s, (i, (drho, acc, xsph, mu))| {
+                (*drho, *acc, *xsph, *mu) = ctx.rates_fast(i, walls_evolve, s)
             });
         self.derivs = d;
     }

@@ -92,6 +92,14 @@ impl<const D: usize> Fourtakas2019<D> {
         -self.g.dot(r_ij) * 0.5 * (rho_i + rho_j) * (inv_c_i * inv_c_j)
     }
 
+    /// The term for the pair with hydrostatic density difference `hydrostatic`, kg/m^3.
+    #[inline(always)]
+    fn rate_with(&self, p: &Pair<D>, hydrostatic: Real) -> Real {
+        let rg = -p.fw * p.r2;
+        let drho = (p.rho_j - p.rho_i) - hydrostatic;
+        self.delta * p.h * self.c0 * 2.0 * drho * rg * p.inv_r2_eta2 * p.vol_j
+    }
+
     /// The paper's rho^H_ij = rho0 [(1 + rho0 g z_ij / B)^(1/gamma) - 1], kg/m^3, for pair
     /// offset r_ij.
     #[inline(always)]
@@ -112,9 +120,18 @@ impl<const D: usize> DensityDiffusion<D> for Fourtakas2019<D> {
 
     #[inline(always)]
     fn rate(&self, p: &Pair<D>) -> Real {
-        let rg = -p.fw * p.r2;
-        let drho = (p.rho_j - p.rho_i) - self.hydrostatic(p);
-        self.delta * p.h * self.c0 * 2.0 * drho * rg * p.inv_r2_eta2 * p.vol_j
+        self.rate_with(p, self.hydrostatic(p))
+    }
+
+    /// The local reference, the only one whose [`Self::straight_line`] is true.
+    #[inline(always)]
+    fn rate_straight(&self, p: &Pair<D>) -> Real {
+        self.rate_with(p, self.local_difference_inv(&p.r_ij, p.rho_i, p.rho_j, p.inv_c_i, p.inv_c_j))
+    }
+
+    /// The paper's reference calls `ln_1p` and `exp_m1` for pairs far apart in height.
+    fn straight_line(&self) -> bool {
+        self.reference == HydrostaticReference::Local
     }
 }
 

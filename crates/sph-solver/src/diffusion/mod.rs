@@ -18,6 +18,18 @@ pub trait DensityDiffusion<const D: usize>: Copy + Send + Sync + std::fmt::Debug
     const ACTIVE: bool = true;
     /// Contribution of fluid neighbour j to d rho_i / dt, kg/m^3/s.
     fn rate(&self, pair: &Pair<D>) -> Real;
+    /// Whether [`Self::rate`] of this instance is straight-line arithmetic, with no call to a
+    /// function the compiler cannot inline (such as `ln_1p`) on any path: then the gather's
+    /// pair loop is vectorised, and otherwise it runs a scalar copy of the same loop.
+    fn straight_line(&self) -> bool {
+        true
+    }
+    /// [`Self::rate`] for an instance whose [`Self::straight_line`] is true (the gather calls
+    /// it only then), written with no branch to a call, so the compiler can vectorise it.
+    #[inline(always)]
+    fn rate_straight(&self, pair: &Pair<D>) -> Real {
+        self.rate(pair)
+    }
 }
 
 /// No density diffusion.
