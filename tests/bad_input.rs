@@ -495,3 +495,34 @@ fn symmetry_plane_fields_are_checked() {
     let t = text.replace("gravity: [0.0, 0.0, -9.81]", "gravity: [0.0, -1.0, -9.81]");
     assert_names(&refused(&t), &["gravity", "vertical"]);
 }
+
+#[test]
+fn the_stability_check_finds_each_fault_and_the_lowest_particle_at_fault() {
+    use sph_core::{ParticleKind, Real};
+    let case = Case::from_ron(&base()).unwrap();
+    let (mut solver, _) = sph_cases::build::solver::<2>(&case).unwrap();
+    solver.check().unwrap();
+    let kinds = solver.particles().kinds().to_vec();
+    let fluid: Vec<usize> = (0..kinds.len()).filter(|&i| kinds[i] == ParticleKind::Fluid).collect();
+    let wall = (0..kinds.len()).find(|&i| kinds[i] == ParticleKind::Boundary).unwrap();
+    let (a, b) = (fluid[fluid.len() / 3], fluid[2 * fluid.len() / 3]);
+    // A wall particle's density is not the fluid's band's business.
+    solver.particles_mut().densities_mut()[wall] = 1e6;
+    solver.check().unwrap();
+    let faults: [(&str, fn(&mut sph_core::ParticleSet<2>, usize)); 4] = [
+        ("non-finite state", |p, i| p.velocities_mut()[i].x = Real::NAN),
+        ("non-finite state", |p, i| p.densities_mut()[i] = Real::INFINITY),
+        ("left the domain", |p, i| p.positions_mut()[i].y = -5.0),
+        ("outside the admissible band", |p, i| p.densities_mut()[i] = 500.0),
+    ];
+    for (what, fault) in faults {
+        let (mut s, _) = sph_cases::build::solver::<2>(&case).unwrap();
+        let ids = s.particles().ids().to_vec();
+        fault(s.particles_mut(), b);
+        fault(s.particles_mut(), a);
+        let err = s.check().unwrap_err().to_string();
+        // The lower index of the two is reported.
+        let id = ids[a.min(b)].0;
+        assert_names(&err, &[what, &format!("particle id {id}")]);
+    }
+}

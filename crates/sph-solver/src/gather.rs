@@ -307,7 +307,12 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
         nb: &Neighbours<D>,
         out: &mut Terms<D>,
     ) {
-        for k in 0..c.n {
+        // Whole blocks of the vector width, and at most CHUNK: the compiler then needs no
+        // scalar loop for the remainder (in 2D, with about 25 pairs a row, that loop took
+        // almost as long as the vector one) and no bounds check. The entries past n are
+        // rejected candidates or left from earlier rows: their terms are computed and never
+        // summed.
+        for k in 0..padded(c.n).min(CHUNK) {
             let r_ij = Vector::<D>::from_fn(|d, _| c.r[d][k]);
             let sj = nb.side(k);
             let wall = nb.wall[k];
@@ -414,6 +419,16 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
 
 /// Candidates of a row taken at a time: a chunk's buffers fit in the first-level cache.
 const CHUNK: usize = 64;
+
+/// The widest vector, in doubles (AVX-512), which divides [`CHUNK`].
+const LANES: usize = 8;
+const _: () = assert!(CHUNK % LANES == 0);
+
+/// `n` rounded up to a multiple of [`LANES`].
+#[inline(always)]
+fn padded(n: usize) -> usize {
+    n.div_ceil(LANES) * LANES
+}
 
 /// What the pair terms read of one particle of a pair.
 #[derive(Debug, Clone, Copy)]

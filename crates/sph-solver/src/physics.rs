@@ -82,6 +82,9 @@ pub struct Wcsph<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffu
     /// Wall particles, passive in the neighbour list: their rows hold only the fluid (and
     /// buffer) neighbours, the only ones their sums use (fixed walls have no wall-wall term).
     passive: Vec<bool>,
+    /// Whether every particle had the same h at the last list update (no refinement): the
+    /// gather then reads no h per pair.
+    uniform_h: bool,
 }
 
 impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> std::fmt::Debug
@@ -123,6 +126,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
             shifting: None,
             shifts: Vec::new(),
             passive: Vec::new(),
+            uniform_h: false,
         })
     }
 
@@ -147,6 +151,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
 
     fn update_search(&mut self, particles: &mut ParticleSet<D>, reorder: bool) -> Result<(), SolverError> {
         let (h_min, h_max) = (particles.min_smoothing_length(), particles.max_smoothing_length());
+        self.uniform_h = h_min == h_max;
         let radius = K::SUPPORT * h_max;
         if reorder {
             // Sort by cell for locality; the new generation forces a list rebuild below.
@@ -209,6 +214,10 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
 
     /// Everything the pair sums read, borrowed from the particles and from `self`.
     fn context<'a>(&'a self, particles: &'a ParticleSet<D>) -> GatherContext<'a, D, K, V, Dd> {
+        debug_assert!(
+            !self.uniform_h || particles.min_smoothing_length() == particles.max_smoothing_length(),
+            "h changed after the list update"
+        );
         GatherContext {
             pos: particles.positions(),
             vel: particles.velocities(),
@@ -227,7 +236,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Wcs
             walls_feel_tension: self.boundary.walls_feel_tension(),
             periodicity: self.params.periodicity,
             periodic: self.params.periodicity.is_periodic(),
-            uniform_h: particles.min_smoothing_length() == particles.max_smoothing_length(),
+            uniform_h: self.uniform_h,
         }
     }
 

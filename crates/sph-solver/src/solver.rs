@@ -247,6 +247,9 @@ impl<const D: usize> Solver<D> {
     /// Checks every fluid particle for a NaN, a position outside the domain, or a density
     /// outside the admissible band. Reports the lowest index at fault (deterministic).
     pub fn check(&self) -> Result<(), SolverError> {
+        if !self.any_suspect() {
+            return Ok(());
+        }
         let p = &self.particles;
         let (pos, vel, rho, kind) = (p.positions(), p.velocities(), p.densities(), p.kinds());
         let l = &self.limits;
@@ -297,6 +300,50 @@ impl<const D: usize> Solver<D> {
                 position: format_vector(&pos[i]),
             }),
         }
+    }
+
+    /// Whether any fluid particle might fail [`Self::check`]: the same tests without the
+    /// message or the ownership, in blocks with no branch per particle, which the compiler
+    /// vectorises. The full check, which finds the lowest index at fault, runs only when this
+    /// says so (it took 5% of the 2D dam break's time, every step).
+    fn any_suspect(&self) -> bool {
+        let p = &self.particles;
+        let l = &self.limits;
+        let periodicity = self.model.periodicity();
+        let (lo, hi): (Vector<D>, Vector<D>) = (
+            Vector::<D>::from_fn(|k, _| {
+                if periodicity.is_axis_periodic(k) {
+                    Real::NEG_INFINITY
+                } else {
+                    l.domain_min[k]
+                }
+            }),
+            Vector::<D>::from_fn(|k, _| {
+                if periodicity.is_axis_periodic(k) {
+                    Real::INFINITY
+                } else {
+                    l.domain_max[k]
+                }
+            }),
+        );
+        let (dmin, dmax) = (l.density_min, l.density_max);
+        const BLOCK: usize = 4096;
+        let (pos, vel, rho, kind) = (p.positions(), p.velocities(), p.densities(), p.kinds());
+        (pos.par_chunks(BLOCK), vel.par_chunks(BLOCK), rho.par_chunks(BLOCK), kind.par_chunks(BLOCK))
+            .into_par_iter()
+            .any(|(x, v, r, k)| {
+                let mut bad = false;
+                for i in 0..x.len().min(v.len()).min(r.len()).min(k.len()) {
+                    // NaN fails every comparison, so it is caught as out of range.
+                    let mut ok = (r[i] >= dmin) & (r[i] <= dmax);
+                    for d in 0..D {
+                        ok &= (x[i][d] >= lo[d]) & (x[i][d] <= hi[d]) & (x[i][d].abs() < Real::INFINITY);
+                        ok &= v[i][d].abs() < Real::INFINITY;
+                    }
+                    bad |= (k[i] == ParticleKind::Fluid) & !ok;
+                }
+                bad
+            })
     }
 
     /// Writes everything the next step depends on under `solver.`: the particles (every
