@@ -422,7 +422,7 @@ const CHUNK: usize = 64;
 
 /// The widest vector, in doubles (AVX-512), which divides [`CHUNK`].
 const LANES: usize = 8;
-const _: () = assert!(CHUNK % LANES == 0);
+const _: () = assert!(CHUNK.is_multiple_of(LANES));
 
 /// `n` rounded up to a multiple of [`LANES`].
 #[inline(always)]
