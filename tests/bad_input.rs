@@ -509,7 +509,8 @@ fn the_stability_check_finds_each_fault_and_the_lowest_particle_at_fault() {
     // A wall particle's density is not the fluid's band's business.
     solver.particles_mut().densities_mut()[wall] = 1e6;
     solver.check().unwrap();
-    let faults: [(&str, fn(&mut sph_core::ParticleSet<2>, usize)); 4] = [
+    type Fault = fn(&mut sph_core::ParticleSet<2>, usize);
+    let faults: [(&str, Fault); 4] = [
         ("non-finite state", |p, i| p.velocities_mut()[i].x = Real::NAN),
         ("non-finite state", |p, i| p.densities_mut()[i] = Real::INFINITY),
         ("left the domain", |p, i| p.positions_mut()[i].y = -5.0),
