@@ -244,3 +244,57 @@ fn an_stl_of_the_wigley_hull_gives_the_analytic_walls() {
     eprintln!("{} analytic and {} STL wall particles, {shared} shared", exact.len(), meshed.len());
     assert!(shared as f64 >= 0.99 * exact.len() as f64);
 }
+
+/// The coarse Wigley case in CI (issue 19): cases/wigley_fn025_3d.ron (dp = 0.05 m, Fn =
+/// 0.25, the half hull on the symmetry plane) in a shorter and narrower tank, 1.25 m behind
+/// the stern and 1 m from the centre plane instead of 3.75 m and 1.5 m, to 1.3 s (about 3
+/// minutes on 2 cores; the whole case is `docs/wigley.md`'s record). Over 0.8-1.3 s:
+/// - the crest of the mean wave profile along the hull is the bow's, within one gauge
+///   spacing (0.1 in 2x/L, 2.5 dp) of the measured 2x/L = -0.9 and at least 0.1 U^2/g high,
+///   three times the gauges' lattice error of dp/10 (0.03 U^2/g). At this dp the crest is
+///   one dp high and lies at -0.8 (0.20 U^2/g, against 0.38 at -0.95 measured): the bound's
+///   edge, as docs/wigley.md says;
+/// - the resistance is positive;
+/// - the mass books balance: start + in - out = now, to round-off.
+#[test]
+fn the_coarse_wigley_hull_makes_its_bow_wave_and_feels_a_resistance() {
+    let text = std::fs::read_to_string(common::root().join("cases/wigley_fn025_3d.ron")).unwrap();
+    let cut = [
+        ("tank_max: [7.75, 1.5, 1.0]", "tank_max: [5.0, 1.0, 1.0]"),
+        ("max: [7.5, 1.5, 0.6]", "max: [4.75, 1.0, 0.6]"),
+        ("point: [0.0, 0.75, 0.3]", "point: [0.0, 0.5, 0.3]"),
+        ("point: [7.5, 0.75, 0.3]", "point: [4.75, 0.5, 0.3]"),
+        ("end_time: 6.0", "end_time: 1.3"),
+    ];
+    let text = cut.iter().fold(text, |t, (from, to)| {
+        assert!(t.contains(from), "the case file has `{from}`");
+        t.replace(from, to)
+    });
+    let case = Case::from_ron(&text).unwrap();
+    let opts = common::options("wigley-coarse");
+    sph_cases::run::run_case(&case, &common::root().join("cases"), &opts).unwrap();
+    let (u, g, level) = (1.238, 9.81, 0.6);
+    let window =
+        |rows: Vec<Vec<f64>>| -> Vec<Vec<f64>> { rows.into_iter().filter(|r| r[0] >= 0.8).collect() };
+    let gauges = window(common::csv(&opts.out_dir.join("gauges.csv")));
+    assert!(gauges.len() >= 8, "{} gauge rows in the window", gauges.len());
+    // The 21 hull gauges at 2x/L = -1.0, -0.9, ..., 1.0.
+    let profile: Vec<f64> = (1..=21)
+        .map(|k| gauges.iter().map(|r| r[k] - level).sum::<f64>() / gauges.len() as f64 * g / (u * u))
+        .collect();
+    let crest = (0..21).max_by(|&a, &b| profile[a].total_cmp(&profile[b])).unwrap();
+    let x_crest = -1.0 + 0.1 * crest as f64;
+    println!("profile {profile:.3?}; crest {:.3} at 2x/L = {x_crest:.1}", profile[crest]);
+    assert!((x_crest + 0.9).abs() <= 0.1 + 1e-9, "crest at 2x/L = {x_crest}");
+    assert!(profile[crest] >= 0.1, "crest {} U^2/g", profile[crest]);
+    let forces = window(common::csv(&opts.out_dir.join("forces.csv")));
+    let fx = forces.iter().map(|r| r[2]).sum::<f64>() / forces.len() as f64;
+    println!("resistance of the half hull {fx:.3} N over {} rows", forces.len());
+    assert!(fx > 0.0, "resistance {fx} N");
+    // diagnostics: t, dt, step, particles, mass, ..., mass_in (11), mass_out (12).
+    let diag = common::csv(&opts.out_dir.join("diagnostics.csv"));
+    let (first, last) = (&diag[0], diag.last().unwrap());
+    assert!(last[11] > 0.1 * first[4] && last[12] > 0.1 * first[4], "water flowed through");
+    let books = first[4] + last[11] - last[12];
+    assert!((books - last[4]).abs() <= 1e-9 * last[4], "books {books} kg, mass {} kg", last[4]);
+}
