@@ -251,7 +251,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
     /// are gathered into arrays by field, the pair terms computed over them in a loop with
     /// no branch, call or sum (which the compiler vectorises), and the terms then added in
     /// row order, the order of the pair-by-pair loop this replaced, so the rates are the same
-    /// to the last bit on every path ([`Self::fluid_rates_fast`]).
+    /// to the last bit on every path ([`Self::rates_fast`]).
     #[inline(always)]
     pub(crate) fn fluid_rates(&self, i: usize, s: &mut Scratch<D>) -> (Real, Vector<D>, Vector<D>, Real) {
         let si = self.side(i);
@@ -339,9 +339,9 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
         }
     }
 
-    /// [`Self::rates`] compiled for the widest vector instructions this processor has (AVX2
-    /// with FMA on x86-64, chosen at run time; the default build targets the x86-64 baseline,
-    /// two doubles per instruction). The arithmetic is the same IEEE operations in the same
+    /// [`Self::rates`] compiled for the widest vector instructions this processor has
+    /// (AVX-512, or AVX2 with FMA, on x86-64, chosen at run time; the default build targets
+    /// the x86-64 baseline, two doubles per instruction). The arithmetic is the same IEEE operations in the same
     /// order (Rust never fuses a multiply and an add on its own), so every path gives the
     /// same bits.
     #[inline(always)]
@@ -352,7 +352,10 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
         s: &mut Scratch<D>,
     ) -> (Real, Vector<D>, Vector<D>, Real) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx512f") {
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma")
+        {
             // SAFETY: the processor has the features the function is compiled for.
             return unsafe { self.rates_avx512(i, walls_evolve, s) };
         }

@@ -335,7 +335,7 @@ impl<const D: usize> Solver<D> {
                 let mut bad = false;
                 for i in 0..x.len().min(v.len()).min(r.len()).min(k.len()) {
                     // NaN fails every comparison, so it is caught as out of range.
-                    let mut ok = (r[i] >= dmin) & (r[i] <= dmax);
+                    let mut ok = (r[i] >= dmin) & (r[i] <= dmax) & (r[i].abs() < Real::INFINITY);
                     for d in 0..D {
                         ok &= (x[i][d] >= lo[d]) & (x[i][d] <= hi[d]) & (x[i][d].abs() < Real::INFINITY);
                         ok &= v[i][d].abs() < Real::INFINITY;

@@ -123,9 +123,11 @@ impl<const D: usize> DensityDiffusion<D> for Fourtakas2019<D> {
         self.rate_with(p, self.hydrostatic(p))
     }
 
-    /// The local reference, the only one whose [`Self::straight_line`] is true.
+    /// The local reference, the only one whose [`Self::straight_line`] is true (callers
+    /// call this only then).
     #[inline(always)]
     fn rate_straight(&self, p: &Pair<D>) -> Real {
+        debug_assert!(self.straight_line(), "rate_straight called for the surface reference");
         self.rate_with(p, self.local_difference_inv(&p.r_ij, p.rho_i, p.rho_j, p.inv_c_i, p.inv_c_j))
     }
 
