@@ -39,7 +39,7 @@ pub(crate) struct GatherContext<'a, const D: usize, K, V, Dd> {
     pub(crate) diff: Dd,
     pub(crate) eps: Real,
     pub(crate) gravity: Vector<D>,
-    /// Whether wall particles are neighbours of fluid particles ([`WallCoupling::Particles`]).
+    /// Whether wall particles are neighbours of fluid particles ([`sph_boundary::WallCoupling::Particles`]).
     pub(crate) walls_in_sums: bool,
     /// Whether a negative fluid pressure acts against wall particles.
     pub(crate) walls_feel_tension: bool,
@@ -341,9 +341,9 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
 
     /// [`Self::rates`] compiled for the widest vector instructions this processor has
     /// (AVX-512, or AVX2 with FMA, on x86-64, chosen at run time; the default build targets
-    /// the x86-64 baseline, two doubles per instruction). The arithmetic is the same IEEE operations in the same
-    /// order (Rust never fuses a multiply and an add on its own), so every path gives the
-    /// same bits.
+    /// the x86-64 baseline, two doubles per instruction). The arithmetic is the same IEEE
+    /// operations in the same order (Rust never fuses a multiply and an add on its own), so
+    /// every path gives the same bits.
     #[inline(always)]
     pub(crate) fn rates_fast(
         &self,
@@ -390,7 +390,7 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> Gat
     }
 
     /// Continuity rate of a wall particle whose density evolves (dynamic boundaries; their
-    /// walls are always in the sums, so the filter of [`Self::pairs`] keeps every neighbour).
+    /// walls are always in the sums, so the compaction keeps every neighbour in the support).
     #[inline(always)]
     pub(crate) fn wall_rate(&self, i: usize, s: &mut Scratch<D>) -> Real {
         let vi = self.vel[i];
