@@ -61,6 +61,51 @@ fn poiseuille_velocity_error_of_each_wall_model() {
     }
 }
 
+/// The same start-up flow in 3D (issue 19): cases/poiseuille_2d.ron made a slab periodic in x
+/// and y (16 dp each way, just over the 3 search radii a period needs) with the walls normal
+/// to z, 5,120 fluid particles. The 3D viscous operator, its kernel gradient and the walls'
+/// mirrored velocities must give the 2D case's accuracy: the L2 error within 2% at each time,
+/// as in 2D. By t = 1 s (one diffusion time L^2 / nu) the profile is within 1e-4 of the steady
+/// parabola, whose speed is F L^2 / (8 nu): a 5% wrong viscosity moves it by 5% and fails
+/// this, as would the 2D value of a dimension-dependent factor. Adami walls in CI (about a
+/// minute), mDBC with `-- --ignored`.
+#[test]
+fn poiseuille_in_3d_has_the_accuracy_of_2d() {
+    check_poiseuille_3d(BoundaryName::Adami);
+}
+
+/// [`poiseuille_in_3d_has_the_accuracy_of_2d`] with mDBC walls.
+#[test]
+#[ignore]
+fn poiseuille_in_3d_with_mdbc_walls() {
+    check_poiseuille_3d(BoundaryName::Mdbc);
+}
+
+fn check_poiseuille_3d(model: BoundaryName) {
+    let text = std::fs::read_to_string(common::root().join("cases/poiseuille_2d.ron")).unwrap();
+    let to_3d = [
+        ("dimension: 2,", "dimension: 3,"),
+        ("gravity: [1.0e-4, 0.0],", "gravity: [1.0e-4, 0.0, 0.0],"),
+        ("tank_min: [0.0, 0.0],", "tank_min: [0.0, 0.0, 0.0],"),
+        ("tank_max: [8.0e-4, 1.0e-3],", "tank_max: [8.0e-4, 8.0e-4, 1.0e-3],"),
+        ("periodic: Some([true, false]),", "periodic: Some([true, true, false]),"),
+        (
+            "FluidBlock(min: [0.0, 0.0], max: [8.0e-4, 1.0e-3])",
+            "FluidBlock(min: [0.0, 0.0, 0.0], max: [8.0e-4, 8.0e-4, 1.0e-3])",
+        ),
+    ];
+    let text = to_3d.iter().fold(text, |t, (from, to)| {
+        assert!(t.contains(from), "the case file has `{from}`");
+        t.replace(from, to)
+    });
+    let case = Case::from_ron(&text).unwrap();
+    let errors = artefact::run_channel(&artefact::with_boundary(&case, model)).expect("3D channel runs");
+    println!("3D Poiseuille {:>8}: L2 errors {:.4?}", model.as_str(), errors);
+    for (t, e) in POISEUILLE_TIMES.iter().zip(errors) {
+        assert!(e <= 0.02, "{}: L2 error {:.2}% at t = {t} s > 2%", model.as_str(), 100.0 * e);
+    }
+}
+
 /// Still tank, H/dp = 40, settled for 1 s: the time-averaged fluid pressure interpolated to
 /// the wall surface is hydrostatic within 2% (RMS over the probes, relative to rho0 g H) for
 /// mDBC and Adami; the tank walls show no gap (|G| < 0.3) for every model but the repulsive

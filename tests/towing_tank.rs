@@ -1,9 +1,10 @@
-//! The numerical towing tank (issue 5): a free-surface current, a closed channel and the drag
-//! of a cylinder at Re = 20, each through the inlet and outlet buffer zones.
+//! The numerical towing tank (issue 5): a free-surface current, a closed channel, the drag
+//! of a cylinder at Re = 20 and (issue 19) of a sphere at Re = 20 in 3D, each through the
+//! inlet and outlet buffer zones.
 
 mod common;
 
-use sph_cases::case::Case;
+use sph_cases::case::{BoundaryName, Case};
 use sph_cases::towing;
 
 use common::case_with;
@@ -153,6 +154,121 @@ fn cylinder_at_re_20_has_the_drag_of_dennis_and_chang() {
     };
     let (early, late) = (half(3.0, 3.5), half(3.5, 4.0));
     assert!((early / late - 1.0).abs() < 0.03, "C_d still moving: {early:.4} then {late:.4}");
+}
+
+/// cases/sphere_re20_3d.ron in the tank CI runs: 5 D x 5 D across (frontal area 3.1% of the
+/// cell), the inlet 4 D upstream of the centre and the outlet 5 D downstream, D / dp = 4
+/// (14,368 fluid particles, 32 on the sphere), to `end` s.
+fn sphere_in_the_ci_tank(end: &str) -> Case {
+    let text = std::fs::read_to_string(common::root().join("cases/sphere_re20_3d.ron")).unwrap();
+    let cut = [
+        ("dp: 0.016666666666666666", "dp: 0.025"),
+        ("tank_min: [-0.1, 0.0, 0.0]", "tank_min: [0.0, 0.0, 0.0]"),
+        ("tank_max: [1.4, 0.6, 0.6]", "tank_max: [1.1, 0.5, 0.5]"),
+        ("centre: [0.5083333333333333, 0.3, 0.3]", "centre: [0.5, 0.25, 0.25]"),
+        ("min: [0.0, 0.0, 0.0], max: [1.3, 0.6, 0.6]", "min: [0.1, 0.0, 0.0], max: [1.0, 0.5, 0.5]"),
+        ("point: [0.0, 0.3, 0.3]", "point: [0.1, 0.25, 0.25]"),
+        ("point: [1.3, 0.3, 0.3]", "point: [1.0, 0.25, 0.25]"),
+        ("level: 0.6", "level: 0.5"),
+        ("end_time: 1.0", &format!("end_time: {end}")),
+    ];
+    let text = cut.iter().fold(text, |t, (from, to)| {
+        assert!(t.contains(from), "the case file has `{from}`");
+        t.replace(from, to)
+    });
+    Case::from_ron(&text).unwrap()
+}
+
+/// The drag report's checks for a sphere at Re = 20: the stream it is in, C_d within `bound`
+/// of Schiller and Naumann's 24/Re (1 + 0.15 Re^0.687) = 2.609, no side force, and a settled
+/// value (the two halves of the last `settle` seconds agree within 3%).
+fn check_sphere(r: &sph_analysis::towing::DragReport, end: f64, settle: f64, bound: f64) {
+    let re: f64 = 20.0;
+    let reference = 24.0 / re * (1.0 + 0.15 * re.powf(0.687));
+    assert!((reference - 2.609).abs() < 1e-3, "Schiller-Naumann at Re = 20: {reference}");
+    eprintln!(
+        "sphere in a stream of {:.4} m/s upstream (Re = {:.2}), blockage {:.4}: C_d = {:.4} ({:+.1}% from {reference:.3}), C_side = {:.4}",
+        r.upstream_speed,
+        r.reynolds,
+        r.blockage,
+        r.cd,
+        100.0 * (r.cd / reference - 1.0),
+        r.cl
+    );
+    // By continuity the mean speed across the periodic cell is the inflow's, to the fluid's
+    // compression at Mach 0.1 and the sampling of one slab of particles (as for the cylinder).
+    assert!((r.reynolds / re - 1.0).abs() < 0.02, "Re of the measured stream {:.3}", r.reynolds);
+    let error = (r.cd / reference - 1.0).abs();
+    assert!(error <= bound, "C_d = {:.4}, {:.1}% from {reference:.3}", r.cd, 100.0 * error);
+    assert!(r.cl.abs() < 0.02 * r.cd, "side force coefficient {:.4}", r.cl);
+    let mean = |a: f64, b: f64| {
+        let w: Vec<f64> =
+            r.series.iter().filter(|(t, _)| *t > a + 1e-9 && *t <= b + 1e-9).map(|s| s.1).collect();
+        w.iter().sum::<f64>() / w.len() as f64
+    };
+    let (early, late) = (mean(end - settle, end - 0.5 * settle), mean(end - 0.5 * settle, end));
+    assert!((early / late - 1.0).abs() < 0.03, "C_d still moving: {early:.4} then {late:.4}");
+}
+
+/// Flow past a sphere at Re = 20 in the 3D towing tank (issue 19), the CI version: D / dp = 4
+/// in a periodic cell 5 D across, to 1.2 s (12 D / U), C_d averaged over 0.6-1.2 s within 10%
+/// of the Schiller-Naumann correlation's 2.61 for an unbounded stream. The 10% is the issue's:
+/// the correlation itself is within about 5% of the measurements at this Re (Clift, Grace &
+/// Weber 1978), and the rest allows for the confinement of a periodic cell whose frontal area
+/// ratio is 3.1% (docs/validation.md has the domain and resolution sweep). A sign error in the
+/// viscous force or a lost pressure term moves C_d by far more than 10%; a 5% wrong viscosity
+/// moves it by only 3%, and is the 3D Poiseuille test's to catch (tests/boundaries.rs).
+///
+/// It also measures the boundary-layer artefact in flow on the last state: the gap ratio
+/// around the sphere within 0.3, the bound the 2D tests put on the mirroring wall models.
+#[test]
+fn sphere_at_re_20_has_the_drag_of_schiller_and_naumann() {
+    check_sphere_model(BoundaryName::Adami, 0.3);
+}
+
+/// The CI sphere with the other wall models (`-- --ignored`; 3 minutes each): mDBC must meet
+/// the drag and gap bounds of Adami; the dynamic boundary's figures are reported (in 2D its gap
+/// comes from the flow and is not bounded, docs/boundaries.md).
+#[test]
+#[ignore]
+fn sphere_at_re_20_with_mdbc_and_dynamic_walls() {
+    check_sphere_model(BoundaryName::Mdbc, 0.3);
+    check_sphere_model(BoundaryName::Dynamic, f64::INFINITY);
+}
+
+/// Runs the CI sphere with wall model `boundary` and checks its drag, and its gap ratio against
+/// `gap_bound`.
+fn check_sphere_model(model: BoundaryName, gap_bound: f64) {
+    let mut case = sphere_in_the_ci_tank("1.2");
+    let boundary = model.as_str();
+    case.boundary = model;
+    if model == BoundaryName::Dynamic {
+        // Its wall particles take no slip condition.
+        case.wall_slip = None;
+    }
+    let (r, gaps) = towing::run_drag_and_gaps(&case, 0.6).expect("the sphere runs");
+    let sphere = &gaps.surfaces[0];
+    eprintln!(
+        "{boundary}: gap ratio G = {:.3}, t_eff/t = {:.3}; by facing {:?}",
+        sphere.gap_ratio,
+        sphere.thickness_ratio.unwrap_or(f64::NAN),
+        gaps.bins
+            .iter()
+            .map(|b| (b.bin.as_str(), (b.gap_ratio * 1000.0).round() / 1000.0, b.samples))
+            .collect::<Vec<_>>()
+    );
+    check_sphere(&r, 1.2, 0.4, 0.10);
+    assert!(sphere.gap_ratio.abs() < gap_bound, "{boundary}: G = {}", sphere.gap_ratio);
+}
+
+/// The case file itself, D / dp = 6 in a cell 6 D across with the inlet 5 D upstream, to
+/// 1 s, C_d over 0.6-1 s (about 30 minutes on two cores; docs/validation.md).
+#[test]
+#[ignore]
+fn sphere_at_re_20_at_the_case_resolution() {
+    let case = case_with("sphere_re20_3d.ron", &[]);
+    let r = towing::run_drag(&case, 0.4).expect("the sphere runs");
+    check_sphere(&r, 1.0, 0.4, 0.10);
 }
 
 /// The load on a body is the integral of the fluid's pair forces on its particles: for a

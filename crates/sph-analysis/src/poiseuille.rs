@@ -23,14 +23,15 @@ pub fn poiseuille_velocity(y: Real, t: Real, width: Real, nu: Real, force: Real)
 }
 
 /// Relative L2 error of the velocity profile of a periodic channel (walls at the tank's floor
-/// and lid, flow along x) against [`poiseuille_velocity`] at the solver's time: fluid
-/// particles are binned in rows of height dp, and the mean u_x of each row is compared with
-/// the exact value at the row's mean height.
+/// and lid, normal to the last axis: y in 2D, z in 3D; flow along x) against
+/// [`poiseuille_velocity`] at the solver's time: fluid particles are binned in layers of
+/// height dp, and the mean u_x of each layer is compared with the exact value at the layer's
+/// mean height.
 ///
-/// The channel: walls at y = `y0` and `y1` (m), body force `force` along x (m/s^2), particle
-/// spacing `dp` (m), kinematic viscosity `nu` (m^2/s), time `time` (s).
-pub fn poiseuille_error(
-    particles: &ParticleSet<2>,
+/// The channel: walls at `y0` and `y1` along the last axis (m), body force `force` along x
+/// (m/s^2), particle spacing `dp` (m), kinematic viscosity `nu` (m^2/s), time `time` (s).
+pub fn poiseuille_error<const D: usize>(
+    particles: &ParticleSet<D>,
     (y0, y1): (Real, Real),
     force: Real,
     dp: Real,
@@ -44,7 +45,7 @@ pub fn poiseuille_error(
         if particles.kinds()[i] != ParticleKind::Fluid {
             continue;
         }
-        let y = particles.positions()[i][1] - y0;
+        let y = particles.positions()[i][D - 1] - y0;
         let r = ((y / width * rows as Real).floor().max(0.0) as usize).min(rows - 1);
         sums[r].0 += y;
         sums[r].1 += particles.velocities()[i][0];

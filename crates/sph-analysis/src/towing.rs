@@ -210,17 +210,19 @@ pub struct DragReport {
     pub cd: Real,
     /// See `cd`.
     pub cl: Real,
-    /// Blockage: diameter over the channel width.
+    /// Blockage: in 2D the diameter over the channel width, in 3D the frontal area over the
+    /// channel's cross-section.
     pub blockage: Real,
-    /// The mean horizontal velocity of the fluid across the channel 10 diameters upstream of
-    /// the body, over the averaging window, m/s: the stream the body is in.
+    /// The mean velocity along x of the fluid across the channel at the upstream probe
+    /// ([`UpstreamProbe`]), over the averaging window, m/s: the stream the body is in.
     pub upstream_speed: Real,
     /// Reynolds number of that stream, U_upstream D / nu.
     pub reynolds: Real,
 }
 
-/// The mean stream 10 body lengths upstream of a body: samples of the mean velocity across
-/// a strip one dp wide.
+/// The mean stream upstream of a body: samples of the mean velocity across a strip one dp
+/// wide, 10 body lengths upstream or, where the inlet is closer than that, halfway between the
+/// inlet plane and the body.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UpstreamProbe {
     x: Real,
@@ -230,9 +232,12 @@ pub struct UpstreamProbe {
 }
 
 impl UpstreamProbe {
-    /// The probe 10 `length`s upstream (along -x) of `body_x`, a strip of width `dp` (m).
-    pub fn new(body_x: Real, length: Real, dp: Real) -> Self {
-        Self { x: body_x - 10.0 * length, half: 0.5 * dp, sum: 0.0, samples: 0 }
+    /// The probe 10 `length`s upstream (along -x) of `body_x`, or halfway to `inlet_x` where
+    /// that is closer, a strip of width `dp` (m).
+    pub fn new(body_x: Real, inlet_x: Real, length: Real, dp: Real) -> Self {
+        let far = body_x - 10.0 * length;
+        let x = if far > inlet_x { far } else { 0.5 * (inlet_x + body_x) };
+        Self { x, half: 0.5 * dp, sum: 0.0, samples: 0 }
     }
 
     /// Adds the mean horizontal velocity across the strip.

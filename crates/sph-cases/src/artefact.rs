@@ -129,9 +129,9 @@ pub fn run_tank(case: &Case) -> Result<TankMeasure, CaseError> {
 /// Times (s) at which the Poiseuille error is reported.
 pub const POISEUILLE_TIMES: [Real; 3] = [0.1, 0.5, 1.0];
 
-/// Runs the Poiseuille channel with one wall model and returns the relative L2 velocity error
-/// at each of [`POISEUILLE_TIMES`] (measured at the first step at or after each time, against
-/// the exact solution at the solver's time).
+/// Runs the Poiseuille channel (2D, or 3D periodic in x and y) with one wall model and
+/// returns the relative L2 velocity error at each of [`POISEUILLE_TIMES`] (measured at the
+/// first step at or after each time, against the exact solution at the solver's time).
 pub fn run_channel(case: &Case) -> Result<[Real; 3], CaseError> {
     let nu = match case.viscosity {
         ViscosityConfig::Morris { nu } | ViscosityConfig::LoShao { nu } => nu,
@@ -139,18 +139,28 @@ pub fn run_channel(case: &Case) -> Result<[Real; 3], CaseError> {
             return Err(CaseError::invalid("viscosity", "Artificial", "Morris or LoShao for the channel"))
         }
     };
-    if case.dimension != 2 || !case.is_periodic(0) || !case.geometry.closed_top {
+    let d = case.dimension;
+    let across = (0..d - 1).all(|k| case.is_periodic(k));
+    if !(d == 2 || d == 3) || !across || !case.geometry.closed_top {
         return Err(CaseError::invalid(
             "geometry",
             "the channel case",
-            "a 2D channel periodic in x with floor and lid (closed_top: true)",
+            "a 2D or 3D channel periodic along every axis but the last, with floor and lid (closed_top: true)",
         ));
     }
-    let (mut solver, _) = build::solver::<2>(case)?;
+    if d == 2 {
+        channel_in::<2>(case, nu)
+    } else {
+        channel_in::<3>(case, nu)
+    }
+}
+
+fn channel_in<const D: usize>(case: &Case, nu: Real) -> Result<[Real; 3], CaseError> {
+    let (mut solver, _) = build::solver::<D>(case)?;
     let mut out = [Real::NAN; 3];
     for (k, &t) in POISEUILLE_TIMES.iter().enumerate() {
         advance(&mut solver, t)?;
-        let walls = (case.geometry.tank_min[1], case.geometry.tank_max[1]);
+        let walls = (case.geometry.tank_min[D - 1], case.geometry.tank_max[D - 1]);
         out[k] =
             poiseuille_error(&solver.own_particles(), walls, case.gravity[0], case.dp, nu, solver.time());
     }

@@ -6,18 +6,19 @@
 //! `case.diagnostics_interval` and returns what the checks need. The flow-through time is the
 //! distance between the inlet and outlet planes over the inlet's speed along its normal.
 
-use crate::artefact::advance;
+use crate::artefact::{self, advance};
 use crate::build;
 use crate::case::{BufferVelocityConfig, Case, OpenBoundaryConfig, OpenKind};
 use crate::run::gauge_level;
 use crate::CaseError;
+use sph_analysis::gaps::BodyGaps;
 use sph_analysis::loads::coefficient_scale;
 use sph_analysis::summary::summary;
 use sph_analysis::towing::{
     channel_report, channel_sample, ChannelReport, CurrentMeasure, CurrentReport, CurrentSetup, DragReport,
     UpstreamProbe,
 };
-use sph_core::Real;
+use sph_core::{ParticleSet, Real};
 
 fn missing() -> CaseError {
     CaseError::invalid("geometry.open_boundaries", "-", "an inlet and an outlet")
@@ -100,21 +101,69 @@ pub fn run_closed_channel(case: &Case) -> Result<ChannelReport, CaseError> {
 }
 
 /// Runs a case with one body and `force_coefficients`, and averages the drag and lift
-/// coefficients over the last `average_over` seconds.
+/// coefficients over the last `average_over` seconds. In 2D the coefficients are per unit span
+/// over the body's reference length; in 3D over its frontal area ([`BodyConfig::reference_area`]),
+/// with the lift the force along y.
+///
+/// [`BodyConfig::reference_area`]: crate::case::BodyConfig::reference_area
 pub fn run_drag(case: &Case, average_over: Real) -> Result<DragReport, CaseError> {
+    match case.dimension {
+        2 => drag_in::<2>(case, average_over, None).map(|r| r.0),
+        3 => drag_in::<3>(case, average_over, None).map(|r| r.0),
+        d => Err(CaseError::invalid("dimension", d, "2 or 3")),
+    }
+}
+
+/// [`run_drag`], and the gap ratio around the bodies on the last state of the run: the
+/// boundary-layer artefact in flow ([`artefact::measure_bodies`] in 2D,
+/// [`artefact::measure_bodies_3d`] in 3D).
+pub fn run_drag_and_gaps(case: &Case, average_over: Real) -> Result<(DragReport, BodyGaps), CaseError> {
+    let (report, gaps) = match case.dimension {
+        2 => drag_in::<2>(case, average_over, Some(artefact::measure_bodies))?,
+        3 => drag_in::<3>(case, average_over, Some(artefact::measure_bodies_3d))?,
+        d => return Err(CaseError::invalid("dimension", d, "2 or 3")),
+    };
+    Ok((report, gaps.expect("the gaps were asked for")))
+}
+
+/// What measures the gaps on a state (see [`run_drag_and_gaps`]).
+type GapMeasure<const D: usize> = fn(&Case, &ParticleSet<D>) -> Result<BodyGaps, CaseError>;
+
+/// The coefficient scale 2 / (rho0 U^2 A) (A the reference length in 2D, the frontal area in
+/// 3D) and the blockage (the same over the channel's width or cross-section).
+fn drag_scale<const D: usize>(case: &Case, speed: Real) -> Result<(Real, Real), CaseError> {
+    let body = case
+        .geometry
+        .bodies
+        .first()
+        .ok_or_else(|| CaseError::invalid("geometry.bodies", "[]", "one body"))?;
+    let g = &case.geometry;
+    let width = |k: usize| g.tank_max[k] - g.tank_min[k];
+    if D == 2 {
+        let length = body.reference_length();
+        return Ok((coefficient_scale(case.rho0, speed, length), length / width(1)));
+    }
+    let area = body.reference_area(g.tank_min[1], case.dp).ok_or_else(|| {
+        CaseError::invalid("geometry.bodies[0]", body.kind_name(), "a 3D body with a frontal area")
+    })?;
+    Ok((2.0 / (case.rho0 * speed * speed * area), area / (width(1) * width(2))))
+}
+
+fn drag_in<const D: usize>(
+    case: &Case,
+    average_over: Real,
+    gaps: Option<GapMeasure<D>>,
+) -> Result<(DragReport, Option<BodyGaps>), CaseError> {
     let speed = case
         .force_coefficients
         .ok_or_else(|| CaseError::invalid("force_coefficients", "None", "a reference speed"))?
         .speed;
-    let length = case
-        .geometry
-        .bodies
-        .first()
-        .ok_or_else(|| CaseError::invalid("geometry.bodies", "[]", "one body"))?
-        .reference_length();
-    let (mut solver, info) = build::solver::<2>(case)?;
-    let scale = coefficient_scale(case.rho0, speed, length);
-    let mut upstream = UpstreamProbe::new(case.geometry.bodies[0].reference_point()[0], length, case.dp);
+    let (scale, blockage) = drag_scale::<D>(case, speed)?;
+    let body = &case.geometry.bodies[0];
+    let length = body.reference_length();
+    let (inlet, _) = zones(case)?;
+    let (mut solver, info) = build::solver::<D>(case)?;
+    let mut upstream = UpstreamProbe::new(body.reference_point()[0], inlet.point[0], length, case.dp);
     let mut series = Vec::new();
     let (mut sum, mut span) = ([0.0; 2], 0.0);
     let (mut mean, mut mean_span) = ([0.0; 2], 0.0);
@@ -147,14 +196,15 @@ pub fn run_drag(case: &Case, average_over: Real) -> Result<DragReport, CaseError
     if mean_span <= 0.0 {
         return Err(CaseError::invalid("average_over", average_over, "a positive time within the run (s)"));
     }
-    let width = case.geometry.tank_max[1] - case.geometry.tank_min[1];
     let upstream_speed = upstream.mean();
-    Ok(DragReport {
+    let gaps = gaps.map(|measure| measure(case, &solver.own_particles())).transpose()?;
+    let report = DragReport {
         series,
         cd: mean[0] / mean_span * scale,
         cl: mean[1] / mean_span * scale,
-        blockage: length / width,
+        blockage,
         upstream_speed,
         reynolds: upstream_speed * length / info.nu_equivalent,
-    })
+    };
+    Ok((report, gaps))
 }
