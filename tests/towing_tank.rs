@@ -262,7 +262,10 @@ fn check_sphere_model(model: BoundaryName, gap_bound: f64) {
 }
 
 /// The case file itself, D / dp = 6 in a cell 6 D across with the inlet 5 D upstream, to
-/// 1 s, C_d over 0.6-1 s (about 30 minutes on two cores; docs/validation.md).
+/// 1 s, C_d over 0.6-1 s (40 minutes on two cores). **It fails today**: C_d = 2.885, 10.6%
+/// above the correlation, with the excess in the viscous part, which grows with resolution
+/// from D/dp = 4 to 6 (docs/validation.md). It stays as the measure that a converged 3D wall
+/// shear has to pass.
 #[test]
 #[ignore]
 fn sphere_at_re_20_at_the_case_resolution() {
