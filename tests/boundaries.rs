@@ -82,7 +82,6 @@ fn poiseuille_in_3d_with_mdbc_walls() {
 }
 
 fn check_poiseuille_3d(model: BoundaryName) {
-    let text = std::fs::read_to_string(common::root().join("cases/poiseuille_2d.ron")).unwrap();
     let to_3d = [
         ("dimension: 2,", "dimension: 3,"),
         ("gravity: [1.0e-4, 0.0],", "gravity: [1.0e-4, 0.0, 0.0],"),
@@ -94,11 +93,7 @@ fn check_poiseuille_3d(model: BoundaryName) {
             "FluidBlock(min: [0.0, 0.0, 0.0], max: [8.0e-4, 8.0e-4, 1.0e-3])",
         ),
     ];
-    let text = to_3d.iter().fold(text, |t, (from, to)| {
-        assert!(t.contains(from), "the case file has `{from}`");
-        t.replace(from, to)
-    });
-    let case = Case::from_ron(&text).unwrap();
+    let case = common::case_edited("poiseuille_2d.ron", &to_3d);
     let errors = artefact::run_channel(&artefact::with_boundary(&case, model)).expect("3D channel runs");
     println!("3D Poiseuille {:>8}: L2 errors {:.4?}", model.as_str(), errors);
     for (t, e) in POISEUILLE_TIMES.iter().zip(errors) {

@@ -168,6 +168,65 @@ fn a_half_dam_break_on_a_symmetry_plane_resumes_bit_for_bit() {
     stopped_and_resumed_equals_straight("restart-symmetry", &case, &[41, 97], (2, 1));
 }
 
+/// The steps of `case` after which the neighbour list followed a removal without a build
+/// (and, on a symmetry plane, the images were kept through one): stops there test that a
+/// checkpoint holds the list and the images that the next step uses, which then differ from
+/// what a build or a laying would make.
+fn steps_that_followed_a_removal<const D: usize>(case: &Case) -> Vec<u64> {
+    let (mut solver, _) = sph_cases::build::solver::<D>(case).unwrap();
+    let followed =
+        |s: &sph_solver::Solver<D>| (s.neighbour_builds().1, s.symmetry().map_or(0, |m| m.followed()));
+    let mut last = followed(&solver);
+    let mut out = Vec::new();
+    while solver.time() < case.end_time {
+        solver.step().unwrap();
+        let now = followed(&solver);
+        if now.0 > last.0 && (solver.symmetry().is_none() || now.1 > last.1) {
+            out.push(solver.steps());
+        }
+        last = now;
+    }
+    out
+}
+
+#[test]
+fn the_towing_tank_cylinder_stopped_where_its_list_followed_the_outlet_resumes_bit_for_bit() {
+    let case = cylinder();
+    let stops = steps_that_followed_a_removal::<2>(&case);
+    eprintln!("the list followed a removal after steps {stops:?}");
+    assert!(stops.len() >= 2, "the outlet's removals were followed after steps {stops:?}");
+    stopped_and_resumed_equals_straight(
+        "restart-followed",
+        &case,
+        &[stops[0], stops[stops.len() / 2]],
+        (2, 1),
+    );
+}
+
+/// A 3D current with the symmetry plane y = 0 for a side (as the Wigley case has it): the
+/// outlet's removals take their images with them, and the list follows both.
+#[test]
+fn a_3d_current_on_a_symmetry_plane_stopped_where_its_images_followed_the_outlet_resumes_bit_for_bit() {
+    let case = case_with(
+        "current_3d.ron",
+        &[
+            ("geometry.periodic", "None"),
+            ("geometry.symmetry_plane", "Some(TankFace(axis: 1, side: Low))"),
+            ("end_time", "0.2"),
+            ("output_interval", "0.05"),
+        ],
+    );
+    let stops = steps_that_followed_a_removal::<3>(&case);
+    eprintln!("the images and the list followed a removal after steps {stops:?}");
+    assert!(stops.len() >= 2, "the outlet's removals were followed after steps {stops:?}");
+    stopped_and_resumed_equals_straight(
+        "restart-followed-plane",
+        &case,
+        &[stops[0], stops[stops.len() - 1]],
+        (2, 2),
+    );
+}
+
 #[test]
 fn a_refined_dam_break_with_shifting_resumes_bit_for_bit() {
     // A band of level 1 across the column (splits at the start, merges as the fluid leaves

@@ -3,7 +3,6 @@
 
 mod common;
 
-use sph_cases::case::Case;
 use sph_core::ParticleKind;
 
 /// The 3D still tank of cases/still_water_3d.ron made deeper (0.1 m x 0.1 m, water 0.14 m at
@@ -13,16 +12,18 @@ use sph_core::ParticleKind;
 /// fluid particle is in a wall and every particle of the start is still there.
 #[test]
 fn still_water_in_3d_is_hydrostatic_and_at_rest() {
-    let text = std::fs::read_to_string(common::root().join("cases/still_water_3d.ron")).unwrap();
-    let text = text
-        .replace("tank_max: [0.1, 0.1, 0.1]", "tank_max: [0.1, 0.1, 0.16]")
-        .replace("max: [0.1, 0.1, 0.06]", "max: [0.1, 0.1, 0.14]")
-        .replace("TimesGravitySpeed(10.0, 0.06)", "TimesGravitySpeed(10.0, 0.14)")
-        .replace("end_time: 0.2,", "end_time: 1.0,")
-        // h = 1.3 dp leaves the 3D tank ringing at a few per cent of sqrt(gH) at the surface
-        // (peak speeds 0.015-0.025 m/s over 1 s); h = 1.5 dp, as the 2D still tank has, settles.
-        .replace("h_over_dp: 1.3,", "h_over_dp: 1.5,");
-    let case = Case::from_ron(&text).unwrap();
+    let case = common::case_edited(
+        "still_water_3d.ron",
+        &[
+            ("tank_max: [0.1, 0.1, 0.1]", "tank_max: [0.1, 0.1, 0.16]"),
+            ("max: [0.1, 0.1, 0.06]", "max: [0.1, 0.1, 0.14]"),
+            ("TimesGravitySpeed(10.0, 0.06)", "TimesGravitySpeed(10.0, 0.14)"),
+            ("end_time: 0.2,", "end_time: 1.0,"),
+            // h = 1.3 dp leaves the 3D tank ringing at a few per cent of sqrt(gH) at the surface
+            // (peak speeds 0.015-0.025 m/s over 1 s); h = 1.5 dp, as the 2D still tank has, settles.
+            ("h_over_dp: 1.3,", "h_over_dp: 1.5,"),
+        ],
+    );
     let (mut solver, info) = sph_cases::build::solver::<3>(&case).unwrap();
     let ids0 = common::sorted_ids(solver.particles());
     let (rho0, g, dp, h) = (case.rho0, case.gravity_magnitude(), case.dp, case.h());
@@ -60,18 +61,18 @@ fn still_water_in_3d_is_hydrostatic_and_at_rest() {
 ///
 /// Returns the gap ratio G around the sphere at the end (0.5 s), `sph_analysis::gaps3d`.
 fn sphere_buoyancy(boundary: &str) -> f64 {
-    let text = std::fs::read_to_string(common::root().join("cases/still_water_3d.ron")).unwrap();
-    let text = text
-        .replace(
-            "tank_max: [0.1, 0.1, 0.1],",
-            "tank_max: [0.16, 0.16, 0.16],\n        bodies: [Sphere(centre: [0.08, 0.08, 0.07], radius: 0.04)],",
-        )
-        .replace("max: [0.1, 0.1, 0.06]", "max: [0.16, 0.16, 0.14]")
-        .replace("TimesGravitySpeed(10.0, 0.06)", "TimesGravitySpeed(10.0, 0.14)")
-        .replace("end_time: 0.2,", "end_time: 0.5,")
-        .replace("h_over_dp: 1.3,", "h_over_dp: 1.5,")
-        .replace("boundary: Dynamic,", &format!("boundary: {boundary},"));
-    let case = Case::from_ron(&text).unwrap();
+    let case = common::case_edited(
+        "still_water_3d.ron",
+        &[
+            ("tank_max: [0.1, 0.1, 0.1],",
+            "tank_max: [0.16, 0.16, 0.16],\n        bodies: [Sphere(centre: [0.08, 0.08, 0.07], radius: 0.04)],"),
+            ("max: [0.1, 0.1, 0.06]", "max: [0.16, 0.16, 0.14]"),
+            ("TimesGravitySpeed(10.0, 0.06)", "TimesGravitySpeed(10.0, 0.14)"),
+            ("end_time: 0.2,", "end_time: 0.5,"),
+            ("h_over_dp: 1.3,", "h_over_dp: 1.5,"),
+            ("boundary: Dynamic,", &format!("boundary: {boundary},")),
+        ],
+    );
     let (mut solver, info) = sph_cases::build::solver::<3>(&case).unwrap();
     let dp = case.dp;
     let removed = 16 * 16 * 14 - info.fluid;
@@ -155,15 +156,17 @@ fn a_submerged_sphere_feels_archimedes_buoyancy_with_dynamic_and_adami_walls() {
 /// shape on a lattice errs by a fraction of its surface cells; 10% is a tenth of them.
 #[test]
 fn a_half_wigley_hull_is_laid_on_the_fluid_lattice() {
-    let text = std::fs::read_to_string(common::root().join("cases/still_water_3d.ron")).unwrap();
-    let text = text
-        .replace(
-            "tank_max: [0.1, 0.1, 0.1],",
-            "tank_max: [0.5, 0.2, 0.2],\n        bodies: [Wigley(length: 0.3, beam: 0.06, draft: 0.05, \
+    let case = common::case_edited(
+        "still_water_3d.ron",
+        &[
+            (
+                "tank_max: [0.1, 0.1, 0.1],",
+                "tank_max: [0.5, 0.2, 0.2],\n        bodies: [Wigley(length: 0.3, beam: 0.06, draft: 0.05, \
              freeboard: 0.03, midship: [0.25, 0.0, 0.1])],",
-        )
-        .replace("max: [0.1, 0.1, 0.06]", "max: [0.5, 0.2, 0.14]");
-    let case = Case::from_ron(&text).unwrap();
+            ),
+            ("max: [0.1, 0.1, 0.06]", "max: [0.5, 0.2, 0.14]"),
+        ],
+    );
     let dp = case.dp;
     let p = sph_cases::build::particles::<3>(&case, &*sph_cases::build::eos(&case).unwrap()).unwrap();
     let hull = case.geometry.bodies[0].solid().unwrap();
@@ -258,7 +261,6 @@ fn an_stl_of_the_wigley_hull_gives_the_analytic_walls() {
 /// - the mass books balance: start + in - out = now, to round-off.
 #[test]
 fn the_coarse_wigley_hull_makes_its_bow_wave_and_feels_a_resistance() {
-    let text = std::fs::read_to_string(common::root().join("cases/wigley_fn025_3d.ron")).unwrap();
     let cut = [
         ("tank_max: [7.75, 1.5, 1.0]", "tank_max: [5.0, 1.0, 1.0]"),
         ("max: [7.5, 1.5, 0.6]", "max: [4.75, 1.0, 0.6]"),
@@ -266,11 +268,7 @@ fn the_coarse_wigley_hull_makes_its_bow_wave_and_feels_a_resistance() {
         ("point: [7.5, 0.75, 0.3]", "point: [4.75, 0.5, 0.3]"),
         ("end_time: 6.0", "end_time: 1.3"),
     ];
-    let text = cut.iter().fold(text, |t, (from, to)| {
-        assert!(t.contains(from), "the case file has `{from}`");
-        t.replace(from, to)
-    });
-    let case = Case::from_ron(&text).unwrap();
+    let case = common::case_edited("wigley_fn025_3d.ron", &cut);
     let opts = common::options("wigley-coarse");
     sph_cases::run::run_case(&case, &common::root().join("cases"), &opts).unwrap();
     let (u, g, level) = (1.238, 9.81, 0.6);

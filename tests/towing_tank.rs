@@ -160,7 +160,7 @@ fn cylinder_at_re_20_has_the_drag_of_dennis_and_chang() {
 /// cell), the inlet 4 D upstream of the centre and the outlet 5 D downstream, D / dp = 4
 /// (14,368 fluid particles, 32 on the sphere), to `end` s.
 fn sphere_in_the_ci_tank(end: &str) -> Case {
-    let text = std::fs::read_to_string(common::root().join("cases/sphere_re20_3d.ron")).unwrap();
+    let end = format!("end_time: {end}");
     let cut = [
         ("dp: 0.016666666666666666", "dp: 0.025"),
         ("tank_min: [-0.1, 0.0, 0.0]", "tank_min: [0.0, 0.0, 0.0]"),
@@ -170,13 +170,9 @@ fn sphere_in_the_ci_tank(end: &str) -> Case {
         ("point: [0.0, 0.3, 0.3]", "point: [0.1, 0.25, 0.25]"),
         ("point: [1.3, 0.3, 0.3]", "point: [1.0, 0.25, 0.25]"),
         ("level: 0.6", "level: 0.5"),
-        ("end_time: 1.0", &format!("end_time: {end}")),
+        ("end_time: 1.0", end.as_str()),
     ];
-    let text = cut.iter().fold(text, |t, (from, to)| {
-        assert!(t.contains(from), "the case file has `{from}`");
-        t.replace(from, to)
-    });
-    Case::from_ron(&text).unwrap()
+    common::case_edited("sphere_re20_3d.ron", &cut)
 }
 
 /// The drag report's checks for a sphere at Re = 20: the stream it is in, C_d within `bound`
@@ -282,17 +278,19 @@ fn sphere_at_re_20_at_the_case_resolution() {
 /// look larger, overestimate it more.
 #[test]
 fn a_submerged_cylinder_at_rest_feels_its_buoyancy() {
-    let text = std::fs::read_to_string(common::root().join("cases/still_water_2d.ron")).unwrap();
     let mut errors = Vec::new();
     for (boundary, bound) in [("Adami", 0.05), ("Mdbc", 0.05), ("Dynamic", 0.10)] {
-        let t = text
-            .replace("boundary: Dynamic,", &format!("boundary: {boundary},"))
-            .replace("end_time: 1.0,", "end_time: 0.5,")
-            .replace(
-                "tank_max: [0.4, 0.3],",
-                "tank_max: [0.4, 0.3],\n        bodies: [Cylinder(centre: [0.2, 0.08], radius: 0.03)],",
-            );
-        let case = Case::from_ron(&t).unwrap();
+        let case = common::case_edited(
+            "still_water_2d.ron",
+            &[
+                ("boundary: Dynamic,", &format!("boundary: {boundary},")),
+                ("end_time: 1.0,", "end_time: 0.5,"),
+                (
+                    "tank_max: [0.4, 0.3],",
+                    "tank_max: [0.4, 0.3],\n        bodies: [Cylinder(centre: [0.2, 0.08], radius: 0.03)],",
+                ),
+            ],
+        );
         let (mut solver, _) = sph_cases::build::solver::<2>(&case).unwrap();
         let (mut impulse, mut parts, mut span) = ([0.0; 2], [0.0; 2], 0.0);
         while solver.time() < case.end_time {

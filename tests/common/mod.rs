@@ -21,6 +21,18 @@ pub fn case_with(name: &str, sets: &[(&str, &str)]) -> Case {
     Case::from_file_with(&root().join("cases").join(name), &sets).expect("case parses")
 }
 
+/// A case file of `cases/` with its text edited (each FROM, which must be there, replaced by
+/// TO), for changes that `--set` cannot make (a dimension, a body's place, a tank cut down);
+/// parsed and validated.
+pub fn case_edited(name: &str, edits: &[(&str, &str)]) -> Case {
+    let text = std::fs::read_to_string(root().join("cases").join(name)).expect("case file reads");
+    let text = edits.iter().fold(text, |t, (from, to)| {
+        assert!(t.contains(from), "the case file {name} has `{from}`");
+        t.replace(from, to)
+    });
+    Case::from_ron(&text).expect("edited case parses")
+}
+
 /// A fresh, empty output folder for one test.
 pub fn out_dir(test: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("naval-sph-test-{}-{test}", std::process::id()));

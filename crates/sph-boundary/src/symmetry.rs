@@ -10,9 +10,10 @@
 //! 1. brings back every particle of the domain that crossed the plane as its own image (its
 //!    image entered the domain as it left);
 //! 2. refreshes the images in place from their particles, or, when a particle has moved half
-//!    the skin since the images were laid or the set changed (particles created or removed, or
-//!    the rows reordered), lays them afresh: every particle within `width + skin` of the
-//!    plane gets an image.
+//!    the skin since the images were laid or the set changed (particles created, or the rows
+//!    reordered), lays them afresh: every particle within `width + skin` of the plane gets an
+//!    image. Particles removed at the end of a step (an outlet's) take their images with them
+//!    ([`Mirror::follow_removals`]) and need no laying.
 //!
 //! `width` is how far past the plane a particle near it must see: the kernel's support, or
 //! twice it where a step reads a neighbour's own neighbourhood (Adami and mDBC walls,
@@ -20,7 +21,9 @@
 //! within the step, and those within one support of the plane have whole neighbourhoods, so
 //! they stay the images of their particles to round-off until the next refresh.
 
-use sph_core::{FieldHandle, ParticleKind, ParticleSet, Real, State, SymmetryPlane, Vector, HALO_FIELD};
+use sph_core::{
+    FieldHandle, ParticleKind, ParticleSet, Real, State, SymmetryPlane, Vector, HALO_FIELD, REMOVED,
+};
 
 use crate::BoundaryError;
 
@@ -39,6 +42,7 @@ pub struct Mirror<const D: usize> {
     generation: u64,
     layings: u64,
     returned: u64,
+    followed: u64,
 }
 
 impl<const D: usize> Mirror<D> {
@@ -65,6 +69,7 @@ impl<const D: usize> Mirror<D> {
             generation: u64::MAX,
             layings: 0,
             returned: 0,
+            followed: 0,
         })
     }
 
@@ -106,6 +111,54 @@ impl<const D: usize> Mirror<D> {
         let flag = particles.scalar_mut(halo);
         self.images.iter().for_each(|&k| flag[k] = 1.0);
         Ok(())
+    }
+
+    /// After the structural changes of a step: where particles were only removed since the
+    /// images were laid (an outlet's), keeps the images instead of laying them afresh at the
+    /// next update. The images of the removed particles go too, and the rows are renumbered.
+    /// The images kept are those of the rows a laying imaged, less the removed ones, so every
+    /// particle within `width` of the plane still has its image until a particle has moved
+    /// half the skin, as after a laying. Where an image itself was removed, or the set changed
+    /// otherwise, nothing is done and the next update lays them afresh. Called at the end of
+    /// a step, so that a checkpoint holds the rows the next step uses.
+    pub fn follow_removals(&mut self, particles: &mut ParticleSet<D>) {
+        if particles.generation() == self.generation {
+            return;
+        }
+        let Some(map) = particles.removals_since(self.generation) else { return };
+        if self.images.iter().any(|&k| map[k] == REMOVED) {
+            return;
+        }
+        let mut orphans = vec![false; particles.len()];
+        for (&i, &k) in self.sources.iter().zip(&self.images) {
+            orphans[map[k] as usize] = map[i] == REMOVED;
+        }
+        let map = if orphans.iter().any(|&o| o) {
+            particles.remove_where(|i| orphans[i]);
+            match particles.removals_since(self.generation) {
+                Some(m) => m,
+                None => return,
+            }
+        } else {
+            map
+        };
+        let (sources, images): (Vec<usize>, Vec<usize>) = self
+            .sources
+            .iter()
+            .zip(&self.images)
+            .filter(|&(&i, _)| map[i] != REMOVED)
+            .map(|(&i, &k)| (map[i] as usize, map[k] as usize))
+            .unzip();
+        (self.sources, self.images) = (sources, images);
+        self.reference =
+            self.reference.iter().zip(&map).filter(|(_, &m)| m != REMOVED).map(|(x, _)| *x).collect();
+        self.generation = particles.generation();
+        self.followed += 1;
+    }
+
+    /// How many times the images were kept through a removal ([`Mirror::follow_removals`]).
+    pub fn followed(&self) -> u64 {
+        self.followed
     }
 
     /// How many times the images were laid afresh (the first time included).

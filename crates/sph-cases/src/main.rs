@@ -614,6 +614,8 @@ fn print_report(r: &sph_cases::run::RunReport) {
         say!("symmetry plane: {n} mirror images at the start, laid {reach:.4e} m past the plane (not counted above)");
     }
     say!("steps: {}, simulated {:.4} s in {:.2} s wall-clock", r.steps, r.time, r.wall_seconds);
+    let (builds, followed) = r.neighbour_builds;
+    say!("neighbour list: {builds} builds, {followed} removals followed without one (this process)");
     print_findings(&sph_cases::run::Findings {
         front: r.front.clone(),
         hydrostatic: r.hydrostatic.clone(),

@@ -108,8 +108,8 @@ pub fn run_closed_channel(case: &Case) -> Result<ChannelReport, CaseError> {
 /// [`BodyConfig::reference_area`]: crate::case::BodyConfig::reference_area
 pub fn run_drag(case: &Case, average_over: Real) -> Result<DragReport, CaseError> {
     match case.dimension {
-        2 => drag_in::<2>(case, average_over, None).map(|r| r.0),
-        3 => drag_in::<3>(case, average_over, None).map(|r| r.0),
+        2 => drag_in::<2, _>(case, average_over, |_| Ok(())).map(|r| r.0),
+        3 => drag_in::<3, _>(case, average_over, |_| Ok(())).map(|r| r.0),
         d => Err(CaseError::invalid("dimension", d, "2 or 3")),
     }
 }
@@ -118,20 +118,23 @@ pub fn run_drag(case: &Case, average_over: Real) -> Result<DragReport, CaseError
 /// boundary-layer artefact in flow ([`artefact::measure_bodies`] in 2D,
 /// [`artefact::measure_bodies_3d`] in 3D).
 pub fn run_drag_and_gaps(case: &Case, average_over: Real) -> Result<(DragReport, BodyGaps), CaseError> {
-    let (report, gaps) = match case.dimension {
-        2 => drag_in::<2>(case, average_over, Some(artefact::measure_bodies))?,
-        3 => drag_in::<3>(case, average_over, Some(artefact::measure_bodies_3d))?,
-        d => return Err(CaseError::invalid("dimension", d, "2 or 3")),
-    };
-    Ok((report, gaps.expect("the gaps were asked for")))
+    match case.dimension {
+        2 => drag_in::<2, _>(case, average_over, |p| artefact::measure_bodies(case, p)),
+        3 => drag_in::<3, _>(case, average_over, |p| artefact::measure_bodies_3d(case, p)),
+        d => Err(CaseError::invalid("dimension", d, "2 or 3")),
+    }
 }
 
-/// What measures the gaps on a state (see [`run_drag_and_gaps`]).
-type GapMeasure<const D: usize> = fn(&Case, &ParticleSet<D>) -> Result<BodyGaps, CaseError>;
+/// How a body's loads become coefficients: the scale 2 / (rho0 U^2 A) (A the reference length
+/// in 2D, the frontal area in 3D), the blockage (A over the channel's width or
+/// cross-section), and the reference length of the Reynolds number.
+struct DragScale {
+    scale: Real,
+    blockage: Real,
+    length: Real,
+}
 
-/// The coefficient scale 2 / (rho0 U^2 A) (A the reference length in 2D, the frontal area in
-/// 3D) and the blockage (the same over the channel's width or cross-section).
-fn drag_scale<const D: usize>(case: &Case, speed: Real) -> Result<(Real, Real), CaseError> {
+fn drag_scale<const D: usize>(case: &Case, speed: Real) -> Result<DragScale, CaseError> {
     let body = case
         .geometry
         .bodies
@@ -139,28 +142,30 @@ fn drag_scale<const D: usize>(case: &Case, speed: Real) -> Result<(Real, Real), 
         .ok_or_else(|| CaseError::invalid("geometry.bodies", "[]", "one body"))?;
     let g = &case.geometry;
     let width = |k: usize| g.tank_max[k] - g.tank_min[k];
+    let length = body.reference_length();
     if D == 2 {
-        let length = body.reference_length();
-        return Ok((coefficient_scale(case.rho0, speed, length), length / width(1)));
+        let scale = coefficient_scale(case.rho0, speed, length);
+        return Ok(DragScale { scale, blockage: length / width(1), length });
     }
     let area = body.reference_area(g.tank_min[1], case.dp).ok_or_else(|| {
         CaseError::invalid("geometry.bodies[0]", body.kind_name(), "a 3D body with a frontal area")
     })?;
-    Ok((2.0 / (case.rho0 * speed * speed * area), area / (width(1) * width(2))))
+    let scale = 2.0 / (case.rho0 * speed * speed * area);
+    Ok(DragScale { scale, blockage: area / (width(1) * width(2)), length })
 }
 
-fn drag_in<const D: usize>(
+/// The drag run of [`run_drag`]; `at_end` measures what else is wanted of the last state.
+fn drag_in<const D: usize, T>(
     case: &Case,
     average_over: Real,
-    gaps: Option<GapMeasure<D>>,
-) -> Result<(DragReport, Option<BodyGaps>), CaseError> {
+    at_end: impl FnOnce(&ParticleSet<D>) -> Result<T, CaseError>,
+) -> Result<(DragReport, T), CaseError> {
     let speed = case
         .force_coefficients
         .ok_or_else(|| CaseError::invalid("force_coefficients", "None", "a reference speed"))?
         .speed;
-    let (scale, blockage) = drag_scale::<D>(case, speed)?;
+    let DragScale { scale, blockage, length } = drag_scale::<D>(case, speed)?;
     let body = &case.geometry.bodies[0];
-    let length = body.reference_length();
     let (inlet, _) = zones(case)?;
     let (mut solver, info) = build::solver::<D>(case)?;
     let mut upstream = UpstreamProbe::new(body.reference_point()[0], inlet.point[0], length, case.dp);
@@ -197,7 +202,7 @@ fn drag_in<const D: usize>(
         return Err(CaseError::invalid("average_over", average_over, "a positive time within the run (s)"));
     }
     let upstream_speed = upstream.mean();
-    let gaps = gaps.map(|measure| measure(case, &solver.own_particles())).transpose()?;
+    let measured = at_end(&solver.own_particles())?;
     let report = DragReport {
         series,
         cd: mean[0] / mean_span * scale,
@@ -206,5 +211,5 @@ fn drag_in<const D: usize>(
         upstream_speed,
         reynolds: upstream_speed * length / info.nu_equivalent,
     };
-    Ok((report, gaps))
+    Ok((report, measured))
 }

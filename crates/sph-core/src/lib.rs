@@ -17,7 +17,7 @@ pub mod symmetry;
 
 pub use eos::{EquationOfState, LinearEos, Tait};
 pub use error::{CoreError, Result};
-pub use particles::{FieldHandle, NewParticle, ParticleId, ParticleKind, ParticleSet};
+pub use particles::{FieldHandle, NewParticle, ParticleId, ParticleKind, ParticleSet, REMOVED};
 pub use periodicity::Periodicity;
 pub use state::{Record, State};
 pub use symmetry::SymmetryPlane;

@@ -79,7 +79,18 @@ pub struct ParticleSet<const D: usize> {
     /// Reused work space of structural operations (kept to avoid allocation in the time loop).
     scratch_flags: Vec<bool>,
     scratch_index: Vec<u32>,
+    /// The removals since the last push or reorder, newest last (at most [`REMOVAL_LOG`]):
+    /// the generation each started from and its renumbering (old row to new row, or
+    /// [`REMOVED`]), so that a structure built at one of those generations can follow them
+    /// instead of being rebuilt ([`ParticleSet::removals_since`]).
+    removals: Vec<(u64, Vec<u32>)>,
 }
+
+/// How many removals [`ParticleSet::removals_since`] can follow back.
+const REMOVAL_LOG: usize = 4;
+
+/// The new row of a removed particle in a renumbering ([`ParticleSet::removals_since`]).
+pub const REMOVED: u32 = u32::MAX;
 
 /// An operation applied to every column of the particle set in turn.
 trait ColumnOp {
@@ -126,6 +137,7 @@ impl<const D: usize> ParticleSet<D> {
             generation: 0,
             scratch_flags: Vec::new(),
             scratch_index: Vec::new(),
+            removals: Vec::new(),
         }
     }
 
@@ -146,6 +158,7 @@ impl<const D: usize> ParticleSet<D> {
             generation: _,
             scratch_flags: _,
             scratch_index: _,
+            removals: _,
         } = self;
         op.apply(position);
         op.apply(velocity);
@@ -200,7 +213,7 @@ impl<const D: usize> ParticleSet<D> {
         let NewParticle { position, velocity, mass, density, pressure, smoothing_length, kind } = p;
         let id = ParticleId(self.next_id);
         self.next_id += 1;
-        self.generation += 1;
+        self.new_structure();
         self.position.push(position);
         self.velocity.push(velocity);
         self.mass.push(mass);
@@ -262,11 +275,52 @@ impl<const D: usize> ParticleSet<D> {
                 }
             }
             self.for_each_column(&mut Compact(&flags));
+            self.log_removal(&flags);
             self.generation += 1;
         }
         self.scratch_flags = flags;
         debug_assert!(self.columns_consistent());
         removed
+    }
+
+    /// Marks a structural change other than a removal (a push, a reorder): a new generation,
+    /// from which no earlier one can be followed.
+    fn new_structure(&mut self) {
+        self.generation += 1;
+        self.removals.clear();
+    }
+
+    /// Records the renumbering of a removal (`flags[i]`: row i went) that starts from the
+    /// present generation, dropping the oldest record past [`REMOVAL_LOG`].
+    fn log_removal(&mut self, flags: &[bool]) {
+        let mut map = if self.removals.len() == REMOVAL_LOG { self.removals.remove(0).1 } else { Vec::new() };
+        map.clear();
+        let mut next = 0u32;
+        map.extend(flags.iter().map(|&gone| {
+            if gone {
+                REMOVED
+            } else {
+                next += 1;
+                next - 1
+            }
+        }));
+        self.removals.push((self.generation, map));
+    }
+
+    /// The renumbering from the set as it was at `generation` to the set now, if only
+    /// removals have changed its structure since (no push, no reorder, and at most
+    /// [`REMOVAL_LOG`] removals): `map[old row]` is the row now, or [`REMOVED`]. The rows kept
+    /// keep their order, so `map` increases over them. `None` where the set has been changed
+    /// otherwise since, or `generation` is the present one.
+    pub fn removals_since(&self, generation: u64) -> Option<Vec<u32>> {
+        let first = self.removals.iter().position(|(g, _)| *g == generation)?;
+        let mut map = self.removals[first].1.clone();
+        for (_, next) in &self.removals[first + 1..] {
+            for m in map.iter_mut().filter(|m| **m != REMOVED) {
+                *m = next[*m as usize];
+            }
+        }
+        Some(map)
     }
 
     /// Reorders every column so that new index `k` holds what was at `order[k]`.
@@ -333,7 +387,7 @@ impl<const D: usize> ParticleSet<D> {
                 }
             }
             self.for_each_column(&mut Cycles { order, starts: &starts });
-            self.generation += 1;
+            self.new_structure();
         }
         self.scratch_flags = seen;
         self.scratch_index = starts;
@@ -533,6 +587,7 @@ impl<const D: usize> ParticleSet<D> {
             generation,
             scratch_flags: _,
             scratch_index: _,
+            removals: _,
         } = self;
         s.put_vectors(format!("{prefix}.position"), position);
         s.put_vectors(format!("{prefix}.velocity"), velocity);
@@ -633,6 +688,7 @@ impl<const D: usize> ParticleSet<D> {
         }
         self.next_id = next_id;
         self.generation = generation;
+        self.removals.clear();
         debug_assert!(self.columns_consistent());
         Ok(())
     }
@@ -698,6 +754,41 @@ mod tests {
         let id = s.push(particle(5.0));
         assert_eq!(id, ParticleId(5));
         assert_eq!(s.next_id(), ParticleId(6));
+    }
+
+    #[test]
+    fn removals_are_followed_back_to_any_generation_since_the_last_push() {
+        let mut s = set(6);
+        let g0 = s.generation();
+        assert_eq!(s.removals_since(g0), None, "nothing removed since");
+        s.remove_where(|i| i == 1 || i == 4);
+        let g1 = s.generation();
+        s.remove_where(|i| i == 0);
+        // Rows 0..6 at g0: 1 and 4 went first, then row 0 of the rest (old row 0).
+        assert_eq!(s.removals_since(g0), Some(vec![REMOVED, REMOVED, 0, 1, REMOVED, 2]));
+        assert_eq!(s.removals_since(g1), Some(vec![REMOVED, 0, 1, 2]));
+        assert_eq!(s.removals_since(s.generation()), None);
+        // Every kept row's id is the one it had then.
+        let ids: Vec<u64> = s.ids().iter().map(|i| i.0).collect();
+        assert_eq!(ids, vec![2, 3, 5]);
+        let g2 = s.generation();
+        s.push(particle(9.0));
+        assert_eq!(s.removals_since(g2), None, "a push ends the record");
+        s.remove_where(|_| false);
+        assert_eq!(s.removals_since(s.generation()), None, "an empty removal changes nothing");
+        for k in 10..15 {
+            s.push(particle(k as Real));
+        }
+        let g3 = s.generation();
+        for _ in 0..5 {
+            s.remove_where(|i| i == 0);
+        }
+        assert_eq!(s.removals_since(g3), None, "only the last four removals are kept");
+        let g4 = s.generation();
+        s.remove_where(|i| i == 0);
+        assert_eq!(s.removals_since(g4), Some(vec![REMOVED, 0, 1, 2]));
+        s.permute(&[2, 1, 0]).unwrap();
+        assert_eq!(s.removals_since(g4), None, "a reorder ends the record");
     }
 
     #[test]

@@ -2,7 +2,7 @@
 
 use crate::{bounding_box, check_radius, NeighbourError, NeighbourSearch, PARALLEL_MIN_LEN};
 use rayon::prelude::*;
-use sph_core::{Periodicity, Real, Vector};
+use sph_core::{Periodicity, Real, Vector, REMOVED};
 
 /// Relative enlargement of the cell edge over the search radius. It covers the rounding of the
 /// cell coordinates `floor((x - min) / cell)` for grids of up to about 10^10 cells per axis,
@@ -187,7 +187,132 @@ impl<const D: usize> Default for CellList<D> {
     }
 }
 
+/// Where an update puts the cells: the lower corner, the cells per axis and whether every
+/// position lay inside the period (see `CellList::folded`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Grid<const D: usize> {
+    min: Vector<D>,
+    dims: [usize; D],
+    folded: bool,
+}
+
 impl<const D: usize> CellList<D> {
+    /// The grid of the last update.
+    fn grid(&self) -> Grid<D> {
+        Grid { min: self.min, dims: self.dims, folded: self.folded }
+    }
+
+    /// Follows a removal without a new update: drops the particles that `map` marks
+    /// [`sph_core::REMOVED`] and renumbers the rest (`map[old] = new`, increasing over the
+    /// kept ones), so the list is what an update with `kept` (the positions of the last update
+    /// that were kept, in their new order) would make: the same cells, and in each the
+    /// particles in index order. Returns `Ok(false)` and changes nothing where that update
+    /// would lay another grid (a removed particle bounded the box), or the periodicity has been
+    /// set anew since (or it would fail: the update then says why).
+    pub fn follow_removals(&mut self, map: &[u32], kept: &[Vector<D>]) -> bool {
+        assert_eq!(map.len(), self.len, "one entry per particle of the last update");
+        let same = self.plan(kept, self.radius).is_ok_and(|g| g == self.grid());
+        if self.periodicity != self.active || !same {
+            return false;
+        }
+        let mut w = 0;
+        for (i, &m) in map.iter().enumerate() {
+            if m != REMOVED {
+                debug_assert_eq!(m as usize, w, "the kept particles keep their order");
+                self.cell_of[w] = self.cell_of[i];
+                w += 1;
+            }
+        }
+        assert_eq!(w, kept.len(), "one kept position per particle kept");
+        self.cell_of.truncate(w);
+        // The cells' ranges in `order` (`starts[c]..starts[c + 1]`), each filtered in place.
+        let (mut w, mut identity, mut begin) = (0usize, true, 0usize);
+        for c in 0..self.starts.len() - 1 {
+            let end = self.starts[c + 1] as usize;
+            for k in begin..end {
+                let j = map[self.order[k] as usize];
+                if j != REMOVED {
+                    identity &= j as usize == w;
+                    self.order[w] = j;
+                    w += 1;
+                }
+            }
+            self.starts[c + 1] = w as u32;
+            begin = end;
+        }
+        self.order.truncate(w);
+        self.identity = identity;
+        self.len = w;
+        true
+    }
+
+    /// The grid an update for `positions` and `radius` lays (with the periodicity set by
+    /// [`CellList::set_periodicity`]), or why it cannot.
+    fn plan(&self, positions: &[Vector<D>], radius: Real) -> Result<Grid<D>, NeighbourError> {
+        check_radius(radius)?;
+        let periodicity = self.periodicity;
+        periodicity.validate().map_err(|message| NeighbourError::InvalidPeriodicity { message })?;
+        let n = positions.len();
+        if n > u32::MAX as usize {
+            return Err(NeighbourError::TooManyParticles { count: n, max: u32::MAX as usize });
+        }
+        let cell_size = radius * (1.0 + CELL_MARGIN);
+        let inv_cell = 1.0 / cell_size;
+        // Cells of each periodic axis: exactly the period, edges >= cell_size.
+        let mut periodic_cells = [0.0; D];
+        for (d, cells) in periodic_cells.iter_mut().enumerate() {
+            if let Some(length) = periodicity.length[d] {
+                *cells = (length / cell_size).floor();
+                if *cells < 3.0 {
+                    return Err(NeighbourError::PeriodTooShort { axis: d, length, radius });
+                }
+            }
+        }
+        let periodic = periodicity.is_periodic();
+        let bbox = bounding_box(positions)?;
+        let (min, dims) = match bbox {
+            None if !periodic => (Vector::<D>::zeros(), [3; D]),
+            _ => {
+                let (lo, hi) = bbox.unwrap_or((Vector::<D>::zeros(), Vector::<D>::zeros()));
+                let mut min = lo;
+                let mut dims_f = [0.0; D];
+                for d in 0..D {
+                    if periodicity.is_axis_periodic(d) {
+                        min[d] = periodicity.origin[d];
+                        dims_f[d] = periodic_cells[d];
+                    } else {
+                        // Interior cells: floor(extent / cell) + 1; the same formula as
+                        // `coordinate` (monotone rounding), so the particle at `hi` lands in
+                        // the last one.
+                        dims_f[d] = ((hi[d] - lo[d]) * inv_cell).floor() + 3.0;
+                    }
+                }
+                let cells: f64 = dims_f.iter().product();
+                let limit = self.cell_limit(n);
+                if cells.is_nan() || cells > limit as f64 {
+                    return Err(NeighbourError::TooManyCells {
+                        particles: n,
+                        extent: (0..D).map(|d| periodicity.length[d].unwrap_or(hi[d] - lo[d])).collect(),
+                        cell_size,
+                        cells,
+                        limit,
+                    });
+                }
+                (min, dims_f.map(|v| v as usize))
+            }
+        };
+        let folded = (0..D).all(|d| match periodicity.length[d] {
+            None => true,
+            Some(length) => {
+                dims[d] >= 4
+                    && bbox.is_none_or(|(lo, hi)| {
+                        lo[d] >= periodicity.origin[d] && hi[d] < periodicity.origin[d] + length
+                    })
+            }
+        });
+        Ok(Grid { min, dims, folded })
+    }
+
     /// An empty cell list (radius 0 m until the first update) with the default cell cap
     /// `max(8 n, 2^20)` and no periodic axis.
     pub fn new() -> Self {
@@ -573,80 +698,25 @@ impl<const D: usize> CellList<D> {
 
 impl<const D: usize> NeighbourSearch<D> for CellList<D> {
     fn update(&mut self, positions: &[Vector<D>], radius: Real) -> Result<(), NeighbourError> {
-        check_radius(radius)?;
+        let grid = self.plan(positions, radius)?;
         let periodicity = self.periodicity;
-        periodicity.validate().map_err(|message| NeighbourError::InvalidPeriodicity { message })?;
-        let n = positions.len();
-        if n > u32::MAX as usize {
-            return Err(NeighbourError::TooManyParticles { count: n, max: u32::MAX as usize });
-        }
         let cell_size = radius * (1.0 + CELL_MARGIN);
         let inv_cell = 1.0 / cell_size;
-        // Cells of each periodic axis: exactly the period, edges >= cell_size.
-        let mut periodic_cells = [0.0; D];
-        for (d, cells) in periodic_cells.iter_mut().enumerate() {
-            if let Some(length) = periodicity.length[d] {
-                *cells = (length / cell_size).floor();
-                if *cells < 3.0 {
-                    return Err(NeighbourError::PeriodTooShort { axis: d, length, radius });
-                }
-            }
-        }
-        let periodic = periodicity.is_periodic();
-        let bbox = bounding_box(positions)?;
-        let (min, dims) = match bbox {
-            None if !periodic => (Vector::<D>::zeros(), [3; D]),
-            _ => {
-                let (lo, hi) = bbox.unwrap_or((Vector::<D>::zeros(), Vector::<D>::zeros()));
-                let mut min = lo;
-                let mut dims_f = [0.0; D];
-                for d in 0..D {
-                    if periodicity.is_axis_periodic(d) {
-                        min[d] = periodicity.origin[d];
-                        dims_f[d] = periodic_cells[d];
-                    } else {
-                        // Interior cells: floor(extent / cell) + 1; the same formula as
-                        // `coordinate` (monotone rounding), so the particle at `hi` lands in
-                        // the last one.
-                        dims_f[d] = ((hi[d] - lo[d]) * inv_cell).floor() + 3.0;
-                    }
-                }
-                let cells: f64 = dims_f.iter().product();
-                let limit = self.cell_limit(n);
-                if cells.is_nan() || cells > limit as f64 {
-                    return Err(NeighbourError::TooManyCells {
-                        particles: n,
-                        extent: (0..D).map(|d| periodicity.length[d].unwrap_or(hi[d] - lo[d])).collect(),
-                        cell_size,
-                        cells,
-                        limit,
-                    });
-                }
-                (min, dims_f.map(|v| v as usize))
-            }
-        };
-
         self.radius = radius;
         self.radius2 = radius * radius;
         self.cell_size = cell_size;
         self.inv_cell = inv_cell;
-        self.len = n;
-        self.set_grid(min, dims);
+        self.len = positions.len();
+        self.set_grid(grid.min, grid.dims);
+        let dims = grid.dims;
         self.active = periodicity;
-        self.periodic = periodic;
-        self.folded = (0..D).all(|d| match periodicity.length[d] {
-            None => true,
-            Some(length) => {
-                dims[d] >= 4
-                    && bbox.is_none_or(|(lo, hi)| {
-                        lo[d] >= periodicity.origin[d] && hi[d] < periodicity.origin[d] + length
-                    })
-            }
-        });
+        self.periodic = periodicity.is_periodic();
+        self.folded = grid.folded;
         self.inv_axis = std::array::from_fn(|d| match periodicity.length[d] {
             Some(length) => dims[d] as Real / length,
             None => inv_cell,
         });
+        let periodic = self.periodic;
 
         let (min, inv_cell, strides) = (self.min, self.inv_cell, self.strides);
         if !periodic {

@@ -12,7 +12,7 @@
 
 use crate::{CellList, NeighbourError, NeighbourSearch};
 use rayon::prelude::*;
-use sph_core::{Periodicity, Real, Vector};
+use sph_core::{Periodicity, Real, Vector, REMOVED};
 use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Particles per task when the list is built in parallel.
@@ -40,6 +40,8 @@ pub struct VerletList<const D: usize> {
     generation: Option<u64>,
     /// Builds so far.
     builds: u64,
+    /// Removals followed without a build ([`VerletList::follow_removals`]).
+    followed: u64,
     /// The largest number of entries (u32::MAX: the offsets are u32; lowered in tests).
     entry_limit: usize,
     /// Smoothing lengths and kernel support of the last variable-h build (empty after a
@@ -64,6 +66,7 @@ impl<const D: usize> Default for VerletList<D> {
             reference: Vec::new(),
             generation: None,
             builds: 0,
+            followed: 0,
             entry_limit: u32::MAX as usize,
             reference_h: Vec::new(),
             kappa: 0.0,
@@ -191,6 +194,71 @@ impl<const D: usize> VerletList<D> {
             )?;
         }
         Ok(stale)
+    }
+
+    /// The particle structure (`ParticleSet::generation`) the list was last built for or
+    /// followed to; `None` before the first build.
+    pub fn generation(&self) -> Option<u64> {
+        self.generation
+    }
+
+    /// Follows a removal of particles since the list was made, to the particle structure
+    /// `generation`, instead of a new build. `map` is `ParticleSet::removals_since` of the
+    /// list's generation: each row of then, its row now or [`REMOVED`]. The rows of the
+    /// removed particles and every entry naming one are dropped and the rest renumbered, so the
+    /// list, its cells and its rebuild criterion are those a build from the kept positions of
+    /// the last build would make, entry for entry (and so what [`VerletList::rebuild_from`]
+    /// makes from a checkpoint). Returns false, changing nothing, where that build would
+    /// differ: a removed particle bounded the cells' box or held the smallest h of a
+    /// variable-h build; the next update then rebuilds.
+    pub fn follow_removals(&mut self, map: &[u32], generation: u64) -> bool {
+        if self.generation.is_none()
+            || map.len() != self.reference.len()
+            || self.offsets.len() != map.len() + 1
+        {
+            return false;
+        }
+        let keep = |v: &[Real]| -> Vec<Real> {
+            v.iter().zip(map).filter(|(_, &m)| m != REMOVED).map(|(&x, _)| x).collect()
+        };
+        let kept: Vec<Vector<D>> =
+            self.reference.iter().zip(map).filter(|(_, &m)| m != REMOVED).map(|(x, _)| *x).collect();
+        let kept_h = if self.reference_h.is_empty() { Vec::new() } else { keep(&self.reference_h) };
+        let h_min = |h: &[Real]| h.iter().copied().fold(Real::INFINITY, Real::min);
+        if !kept_h.is_empty() && h_min(&kept_h) != h_min(&self.reference_h) {
+            return false;
+        }
+        if !self.cells.follow_removals(map, &kept) {
+            return false;
+        }
+        // Rows filtered in place: a kept row moves down to its new place, and its entries too.
+        let (mut w, mut row, mut begin) = (0usize, 0usize, 0usize);
+        for (i, &m) in map.iter().enumerate() {
+            let end = self.offsets[i + 1] as usize;
+            if m != REMOVED {
+                for e in begin..end {
+                    let j = map[self.entries[e] as usize];
+                    if j != REMOVED {
+                        self.entries[w] = j;
+                        w += 1;
+                    }
+                }
+                row += 1;
+                self.offsets[row] = w as u32;
+            }
+            begin = end;
+        }
+        self.offsets.truncate(row + 1);
+        self.entries.truncate(w);
+        if !self.passive.is_empty() {
+            self.passive =
+                self.passive.iter().zip(map).filter(|(_, &m)| m != REMOVED).map(|(&p, _)| p).collect();
+        }
+        self.reference = kept;
+        self.reference_h = kept_h;
+        self.generation = Some(generation);
+        self.followed += 1;
+        true
     }
 
     /// What the last build was made from, to save with a checkpoint: the positions, the
@@ -377,6 +445,11 @@ impl<const D: usize> VerletList<D> {
     /// Number of builds so far.
     pub fn builds(&self) -> u64 {
         self.builds
+    }
+
+    /// Number of removals followed without a build ([`VerletList::follow_removals`]).
+    pub fn followed_removals(&self) -> u64 {
+        self.followed
     }
 
     /// Number of rows (particles) of the last build.

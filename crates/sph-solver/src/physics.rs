@@ -401,10 +401,29 @@ impl<const D: usize, K: Kernel<D>, V: Viscosity<D>, Dd: DensityDiffusion<D>> For
         capped
     }
 
+    /// A removal since the list's last build or renumbering (an outlet's, an inlet's) is
+    /// followed by renumbering the list, which gives the rows a build from the kept reference
+    /// positions gives (`VerletList::follow_removals`), so a checkpoint taken now restores the
+    /// same list. Only removals made since the list was last brought up to date are followed:
+    /// an outlet takes a few particles at most steps, and each forced a full build before.
+    fn follow_removals(&mut self, particles: &ParticleSet<D>) {
+        let now = particles.generation();
+        if let Some(built) = self.search.generation().filter(|&g| g != now) {
+            if let Some(map) = particles.removals_since(built) {
+                self.search.follow_removals(&map, now);
+            }
+        }
+    }
+
+    fn neighbour_builds(&self) -> (u64, u64) {
+        (self.search.builds(), self.search.followed_removals())
+    }
+
     /// The neighbour list's last build: a restored run rebuilds it from the same positions,
     /// so its rows (and the order of every pair sum), its cells and its next rebuild are those
-    /// of the run that saved it. A list made stale by particles created or removed since its
-    /// build is not saved: both runs rebuild it at the next evaluation. Everything else the
+    /// of the run that saved it. A list made stale by particles created since its build (or
+    /// removed, where it could not follow them) is not saved: both runs rebuild it at the next
+    /// evaluation. Everything else the
     /// model holds is recomputed at every evaluation.
     fn save_state(&self, prefix: &str, particles: &ParticleSet<D>, s: &mut State) {
         match self.search.last_build(particles.generation()) {

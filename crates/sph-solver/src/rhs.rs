@@ -129,6 +129,16 @@ pub trait ForceModel<const D: usize>: Send + Sync {
     fn shift(&mut self, _particles: &mut ParticleSet<D>, _dt: Real) -> usize {
         0
     }
+    /// Called after the structural changes of a step (the open boundaries' removals): keeps
+    /// what the model holds per particle (the neighbour list) valid for particles that were
+    /// only removed since, where it can do so exactly, so the next evaluation need not rebuild
+    /// it. The default does nothing (the next evaluation rebuilds).
+    fn follow_removals(&mut self, _particles: &ParticleSet<D>) {}
+    /// Neighbour-list builds so far, and removals followed without one
+    /// ([`ForceModel::follow_removals`]). The default: none known.
+    fn neighbour_builds(&self) -> (u64, u64) {
+        (0, 0)
+    }
     /// Writes what the next evaluation depends on beyond the particles (the neighbour list's
     /// last build) under `prefix`, for a checkpoint.
     fn save_state(&self, prefix: &str, particles: &ParticleSet<D>, s: &mut State);

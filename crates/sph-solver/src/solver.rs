@@ -223,6 +223,10 @@ impl<const D: usize> Solver<D> {
         self.last_dt = dt;
         self.exchanged += self.open.exchange(&mut self.particles, self.model.eos(), self.time, dt);
         self.refined += self.refine.apply(&mut self.particles, self.steps)?;
+        if let Some(m) = &mut self.symmetry {
+            m.follow_removals(&mut self.particles);
+        }
+        self.model.follow_removals(&self.particles);
         let periodicity = self.model.periodicity();
         if periodicity.is_periodic() {
             self.particles
@@ -481,6 +485,11 @@ impl<const D: usize> Solver<D> {
     /// Steps taken.
     pub fn steps(&self) -> u64 {
         self.steps
+    }
+
+    /// Neighbour-list builds so far, and the removals the list followed without a build.
+    pub fn neighbour_builds(&self) -> (u64, u64) {
+        self.model.neighbour_builds()
     }
 
     /// The last step size, s.

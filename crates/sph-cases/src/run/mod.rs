@@ -91,6 +91,9 @@ pub struct RunReport {
     pub wall_seconds: Real,
     /// Particle-steps per second of the time loop (particles summed over steps / wall time).
     pub throughput: Real,
+    /// Neighbour-list builds of this process (since the start or the resume), and the
+    /// removals it followed without a build.
+    pub neighbour_builds: (u64, u64),
     /// Dam-break front error, for cases that define it.
     pub front: Option<FrontError>,
     /// Hydrostatic pressure profile at the end, for cases that ask for it.
@@ -348,6 +351,7 @@ fn run_dim<const D: usize>(
         time: solver.time(),
         wall_seconds,
         throughput: if wall_seconds > 0.0 { run.particle_steps / wall_seconds } else { 0.0 },
+        neighbour_builds: solver.neighbour_builds(),
         front: findings.front,
         hydrostatic: findings.hydrostatic,
         waves: findings.waves,

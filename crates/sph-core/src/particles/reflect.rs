@@ -31,7 +31,7 @@ impl<const D: usize> ParticleSet<D> {
             }
         }
         if !rows.is_empty() {
-            self.generation += 1;
+            self.new_structure();
         }
         debug_assert!(self.columns_consistent());
         start..self.len()

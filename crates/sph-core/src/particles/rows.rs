@@ -47,6 +47,7 @@ impl<const D: usize> ParticleSet<D> {
             generation: _,
             scratch_flags: _,
             scratch_index: _,
+            removals: _,
         } = self;
         out.reserve((HEADER_WORDS + rows.len() * self.row_words()) * 8);
         let mut word = |w: u64| out.extend_from_slice(&w.to_le_bytes());
@@ -125,7 +126,7 @@ impl<const D: usize> ParticleSet<D> {
             }
         }
         if !rows.is_empty() {
-            self.generation += 1;
+            self.new_structure();
         }
         debug_assert!(self.columns_consistent());
         Ok(rows.len())
@@ -169,6 +170,7 @@ impl<const D: usize> ParticleSet<D> {
             generation: _,
             scratch_flags: _,
             scratch_index: _,
+            removals: _,
         } = self;
         for (k, &i) in rows.iter().enumerate() {
             position[i] = new.position[k];
