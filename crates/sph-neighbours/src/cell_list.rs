@@ -130,6 +130,10 @@ pub struct CellList<const D: usize> {
     /// Inverse cell edge per axis, 1/m: `inv_cell` on non-periodic axes, `n_d / L_d` on
     /// periodic ones (periodic branch only).
     inv_axis: [Real; D],
+    /// How far the particles have moved together since the update, m ([`CellList::set_drift`]):
+    /// a query around x looks in the cells around x - drift. Zero after an update, and always
+    /// zero on periodic axes.
+    drift: Vector<D>,
 }
 
 /// The cell coordinates a stencil visits along one axis: up to two contiguous ranges
@@ -200,6 +204,23 @@ impl<const D: usize> CellList<D> {
     /// The grid of the last update.
     fn grid(&self) -> Grid<D> {
         Grid { min: self.min, dims: self.dims, folded: self.folded }
+    }
+
+    /// Declares that the particles have moved by about `drift` together since the update
+    /// (m; a Verlet list whose particles all moved within half its skin of `drift`): the
+    /// queries around a point ([`NeighbourSearch::for_each_within`]) then look in the cells
+    /// around the point less `drift`, where the particles now near it were binned. The
+    /// components on periodic axes are ignored (taken as zero). Queries by particle
+    /// ([`NeighbourSearch::for_each_neighbour`]) look around the particle's own cell, which
+    /// moved with it, and do not use it.
+    pub fn set_drift(&mut self, drift: Vector<D>) {
+        self.drift =
+            Vector::<D>::from_fn(|d, _| if self.active.is_axis_periodic(d) { 0.0 } else { drift[d] });
+    }
+
+    /// The drift the queries around a point allow for ([`CellList::set_drift`]), m.
+    pub fn drift(&self) -> Vector<D> {
+        self.drift
     }
 
     /// Follows a removal without a new update: drops the particles that `map` marks
@@ -339,6 +360,7 @@ impl<const D: usize> CellList<D> {
             periodic: false,
             folded: false,
             inv_axis: [0.0; D],
+            drift: Vector::<D>::zeros(),
         };
         list.set_grid(Vector::<D>::zeros(), [3; D]);
         list.starts.resize(list.cell_count() + 2, 0);
@@ -675,7 +697,8 @@ impl<const D: usize> CellList<D> {
         // is away from the wrap (see `folded`).
         let mut raw = self.folded;
         for (d, axis) in axes.iter_mut().enumerate() {
-            let u = ((x[d] - self.min[d]) * self.inv_axis[d]).floor();
+            // The drift is zero on the periodic axes (`set_drift`).
+            let u = ((x[d] - self.drift[d] - self.min[d]) * self.inv_axis[d]).floor();
             *axis = if let Some(length) = self.active.length[d] {
                 let n = self.dims[d];
                 let k = wrap_coordinate(u, n);
@@ -712,6 +735,7 @@ impl<const D: usize> NeighbourSearch<D> for CellList<D> {
         self.active = periodicity;
         self.periodic = periodicity.is_periodic();
         self.folded = grid.folded;
+        self.drift = Vector::<D>::zeros();
         self.inv_axis = std::array::from_fn(|d| match periodicity.length[d] {
             Some(length) => dims[d] as Real / length,
             None => inv_cell,
@@ -792,7 +816,7 @@ impl<const D: usize> NeighbourSearch<D> for CellList<D> {
         let mut lo = [0usize; D];
         let mut hi = [0usize; D];
         for d in 0..D {
-            let c = self.coordinate(x[d], d);
+            let c = self.coordinate(x[d] - self.drift[d], d);
             let l = (c - 1.0).max(1.0);
             let h = (c + 1.0).min((self.dims[d] - 2) as Real);
             if l > h {

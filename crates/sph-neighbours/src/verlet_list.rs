@@ -1,6 +1,8 @@
 //! A Verlet neighbour list with a skin (Verlet 1967, Phys. Rev. 159:98): every pair closer than
 //! radius + skin at the last build, stored per particle (compressed rows), and reused until some
-//! particle has moved more than skin/2, the radius has grown, or the particle set has changed
+//! particle has moved more than skin/2 from the particles' common motion (zero, or the middle of
+//! the range of their displacements: a stream past walls at rest, see
+//! `VerletList::common_motion`), the radius has grown, or the particle set has changed
 //! structure. Between builds a query costs only the list entries (about 1.2 times the true
 //! neighbours for a skin of 10% of the radius, against about 3 times for the 3^D cell stencil),
 //! and the rejection test in the hot loop is then mostly taken, so it predicts well.
@@ -133,13 +135,65 @@ impl<const D: usize> VerletList<D> {
     }
 
     /// Whether the last build no longer serves `positions` for `radius`: the structure or the
-    /// periodicity changed, the radius grew, or a particle moved more than half the skin.
-    fn is_stale(&self, positions: &[Vector<D>], radius: Real, generation: u64) -> bool {
-        self.generation != Some(generation)
+    /// periodicity changed, the radius grew, or the particles' displacements since the build
+    /// ([`VerletList::common_motion`]) spread more than the skin. Where it serves, the cells'
+    /// queries are told the common motion.
+    fn is_stale(&mut self, positions: &[Vector<D>], radius: Real, generation: u64) -> bool {
+        let changed = self.generation != Some(generation)
             || self.built_periodicity != Some(self.cells.periodicity())
             || positions.len() != self.reference.len()
-            || radius > self.radius
-            || self.max_displacement2(positions) > 0.25 * self.skin * self.skin
+            || radius > self.radius;
+        if changed {
+            return true;
+        }
+        match self.common_motion(positions) {
+            Some(drift) => {
+                self.cells.set_drift(drift);
+                false
+            }
+            None => true,
+        }
+    }
+
+    /// A motion c that every particle's displacement since the last build lies within half
+    /// the skin of, or `None` (a build is due). A pair that was further apart than radius +
+    /// skin at the build has then come closer by at most |d_i - c| + |d_j - c| <= skin, so it
+    /// is still beyond the radius, and a particle now near a point lies in the cells around
+    /// that point less c. c is zero where every particle is within half the skin of where it
+    /// was built (the classical test); otherwise, on the axes that are not periodic, the
+    /// middle of the range of the displacements: a stream past walls at rest moves from 0 to
+    /// U t, so c = U t / 2 and the list lasts twice as long.
+    fn common_motion(&self, positions: &[Vector<D>]) -> Option<Vector<D>> {
+        let limit = 0.25 * self.skin * self.skin;
+        let (most, lo, hi) = self.displacement_range(positions);
+        if most <= limit {
+            return Some(Vector::<D>::zeros());
+        }
+        let periodicity = self.cells.active_periodicity();
+        let c = Vector::<D>::from_fn(|d, _| {
+            if periodicity.is_axis_periodic(d) || lo[d] > hi[d] {
+                0.0
+            } else {
+                0.5 * (lo[d] + hi[d])
+            }
+        });
+        (self.max_displacement2(positions, c) <= limit).then_some(c)
+    }
+
+    /// The largest squared displacement since the last build (m^2), and the smallest and the
+    /// largest displacement along each axis (m), to the nearest image on periodic axes.
+    fn displacement_range(&self, positions: &[Vector<D>]) -> (Real, Vector<D>, Vector<D>) {
+        let p = self.cells.active_periodicity();
+        let far = Vector::<D>::repeat(Real::INFINITY);
+        positions
+            .par_iter()
+            .with_min_len(4096)
+            .zip(self.reference.par_iter())
+            .map(|(x, x0)| {
+                let d = if p.is_periodic() { p.minimum_image(x - x0) } else { x - x0 };
+                (d.norm_squared(), d, d)
+            })
+            .reduce(|| (0.0, far, -far), |a, b| (a.0.max(b.0), a.1.inf(&b.1), a.2.sup(&b.2)))
     }
 
     /// The list for particles of different smoothing lengths `hs` (m) and a kernel of support
@@ -327,15 +381,15 @@ impl<const D: usize> VerletList<D> {
         self.cells.periodicity()
     }
 
-    /// The largest squared displacement since the last build, m^2: to the nearest image on the
-    /// periodic axes of that build.
-    fn max_displacement2(&self, positions: &[Vector<D>]) -> Real {
+    /// The largest squared distance of a displacement since the last build from `c`, m^2: to
+    /// the nearest image on the periodic axes of that build.
+    fn max_displacement2(&self, positions: &[Vector<D>], c: Vector<D>) -> Real {
         let p = self.cells.active_periodicity();
         let moved = positions.par_iter().with_min_len(4096).zip(self.reference.par_iter());
         if p.is_periodic() {
-            moved.map(|(x, x0)| p.minimum_image(x - x0).norm_squared()).reduce(|| 0.0, Real::max)
+            moved.map(|(x, x0)| (p.minimum_image(x - x0) - c).norm_squared()).reduce(|| 0.0, Real::max)
         } else {
-            moved.map(|(x, x0)| (x - x0).norm_squared()).reduce(|| 0.0, Real::max)
+            moved.map(|(x, x0)| (x - x0 - c).norm_squared()).reduce(|| 0.0, Real::max)
         }
     }
 

@@ -429,8 +429,11 @@ fn verlet_list_does_not_rebuild_on_a_fold() {
     plain.update(&q, radius, 3).unwrap();
     assert!(plain.update(&p, radius, 3).unwrap());
 
-    // A real move of more than skin/2 still rebuilds, measured to the nearest image.
-    p[5][1] += 0.02;
+    // A real move of more than the skin (0.025 m) still rebuilds, measured to the nearest
+    // image. (One particle moving 0.02 m, more than half the skin, against the others at rest
+    // does not: every displacement is within half the skin of 0.01 m, so no pair has closed
+    // in by more than the skin.)
+    p[5][1] += 0.03;
     assert!(vl.update(&p, radius, 3).unwrap());
     // A change of periodicity forces a rebuild.
     vl.set_periodicity(per.with_axis(1, 0.0, 1.0));

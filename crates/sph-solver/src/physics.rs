@@ -27,7 +27,7 @@ use sph_kernels::Kernel;
 use sph_neighbours::{CellList, NeighbourSearch, VerletList};
 
 /// Skin of the Verlet neighbour list as a fraction of the search radius: the list is rebuilt
-/// when a particle has moved 5% of the radius.
+/// when a particle has moved 5% of the radius from the particles' common motion.
 const SKIN_FRACTION: Real = 0.1;
 
 /// Parameters of the physics shared by all models.
