@@ -119,8 +119,11 @@ impl<const D: usize> Mirror<D> {
     /// The images kept are those of the rows a laying imaged, less the removed ones, so every
     /// particle within `width` of the plane still has its image until a particle has moved
     /// half the skin, as after a laying. Where an image itself was removed, or the set changed
-    /// otherwise, nothing is done and the next update lays them afresh. Called at the end of
-    /// a step, so that a checkpoint holds the rows the next step uses.
+    /// otherwise (or the removals are more than the set's record can follow back), the images
+    /// are not followed and the next update lays them afresh (it finds the old images by
+    /// their halo flag, not by their rows). Called at the end of a step, so that a checkpoint
+    /// holds the rows the next step uses. The count of follows ([`Mirror::followed`]) is this
+    /// process's: it is not in the checkpoint.
     pub fn follow_removals(&mut self, particles: &mut ParticleSet<D>) {
         if particles.generation() == self.generation {
             return;

@@ -227,11 +227,14 @@ impl<const D: usize> CellList<D> {
     /// [`sph_core::REMOVED`] and renumbers the rest (`map[old] = new`, increasing over the
     /// kept ones), so the list is what an update with `kept` (the positions of the last update
     /// that were kept, in their new order) would make: the same cells, and in each the
-    /// particles in index order. Returns `Ok(false)` and changes nothing where that update
+    /// particles in index order. Returns false and changes nothing where that update
     /// would lay another grid (a removed particle bounded the box), or the periodicity has been
-    /// set anew since (or it would fail: the update then says why).
+    /// set anew since (or it would fail: the update then says why), or `map` and `kept` do not
+    /// fit the last update.
     pub fn follow_removals(&mut self, map: &[u32], kept: &[Vector<D>]) -> bool {
-        assert_eq!(map.len(), self.len, "one entry per particle of the last update");
+        if map.len() != self.len || map.iter().filter(|&&m| m != REMOVED).count() != kept.len() {
+            return false;
+        }
         let same = self.plan(kept, self.radius).is_ok_and(|g| g == self.grid());
         if self.periodicity != self.active || !same {
             return false;
@@ -244,7 +247,6 @@ impl<const D: usize> CellList<D> {
                 w += 1;
             }
         }
-        assert_eq!(w, kept.len(), "one kept position per particle kept");
         self.cell_of.truncate(w);
         // The cells' ranges in `order` (`starts[c]..starts[c + 1]`), each filtered in place.
         let (mut w, mut identity, mut begin) = (0usize, true, 0usize);
