@@ -171,7 +171,7 @@ fn a_half_dam_break_on_a_symmetry_plane_resumes_bit_for_bit() {
 /// The steps of `case` after which the neighbour list followed a removal without a build
 /// (and, on a symmetry plane, the images were kept through one): stops there test that a
 /// checkpoint holds the list and the images that the next step uses, which then differ from
-/// what a build or a laying would make.
+/// what a build or a laying would make. There must be two at least.
 fn steps_that_followed_a_removal<const D: usize>(case: &Case) -> Vec<u64> {
     let (mut solver, _) = sph_cases::build::solver::<D>(case).unwrap();
     let followed =
@@ -186,6 +186,8 @@ fn steps_that_followed_a_removal<const D: usize>(case: &Case) -> Vec<u64> {
         }
         last = now;
     }
+    eprintln!("{}: a removal was followed after steps {out:?}", case.name);
+    assert!(out.len() >= 2, "{}: the outlet's removals were followed after steps {out:?}", case.name);
     out
 }
 
@@ -193,8 +195,6 @@ fn steps_that_followed_a_removal<const D: usize>(case: &Case) -> Vec<u64> {
 fn the_towing_tank_cylinder_stopped_where_its_list_followed_the_outlet_resumes_bit_for_bit() {
     let case = cylinder();
     let stops = steps_that_followed_a_removal::<2>(&case);
-    eprintln!("the list followed a removal after steps {stops:?}");
-    assert!(stops.len() >= 2, "the outlet's removals were followed after steps {stops:?}");
     stopped_and_resumed_equals_straight(
         "restart-followed",
         &case,
@@ -217,8 +217,6 @@ fn a_3d_current_on_a_symmetry_plane_stopped_where_its_images_followed_the_outlet
         ],
     );
     let stops = steps_that_followed_a_removal::<3>(&case);
-    eprintln!("the images and the list followed a removal after steps {stops:?}");
-    assert!(stops.len() >= 2, "the outlet's removals were followed after steps {stops:?}");
     stopped_and_resumed_equals_straight(
         "restart-followed-plane",
         &case,

@@ -22,7 +22,8 @@
 //! they stay the images of their particles to round-off until the next refresh.
 
 use sph_core::{
-    FieldHandle, ParticleKind, ParticleSet, Real, State, SymmetryPlane, Vector, HALO_FIELD, REMOVED,
+    kept_rows, FieldHandle, ParticleKind, ParticleSet, Real, State, SymmetryPlane, Vector, HALO_FIELD,
+    REMOVED,
 };
 
 use crate::BoundaryError;
@@ -153,8 +154,7 @@ impl<const D: usize> Mirror<D> {
             .map(|(&i, &k)| (map[i] as usize, map[k] as usize))
             .unzip();
         (self.sources, self.images) = (sources, images);
-        self.reference =
-            self.reference.iter().zip(&map).filter(|(_, &m)| m != REMOVED).map(|(x, _)| *x).collect();
+        self.reference = kept_rows(&self.reference, &map);
         self.generation = particles.generation();
         self.followed += 1;
     }

@@ -17,7 +17,7 @@ pub mod symmetry;
 
 pub use eos::{EquationOfState, LinearEos, Tait};
 pub use error::{CoreError, Result};
-pub use particles::{FieldHandle, NewParticle, ParticleId, ParticleKind, ParticleSet, REMOVED};
+pub use particles::{kept_rows, FieldHandle, NewParticle, ParticleId, ParticleKind, ParticleSet, REMOVED};
 pub use periodicity::Periodicity;
 pub use state::{Record, State};
 pub use symmetry::SymmetryPlane;

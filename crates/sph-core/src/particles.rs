@@ -92,6 +92,12 @@ const REMOVAL_LOG: usize = 4;
 /// The new row of a removed particle in a renumbering ([`ParticleSet::removals_since`]).
 pub const REMOVED: u32 = u32::MAX;
 
+/// The values of the rows a renumbering keeps (`map[row] != REMOVED`), in their order: what a
+/// per-row array becomes after the removal that `map` describes.
+pub fn kept_rows<T: Copy>(values: &[T], map: &[u32]) -> Vec<T> {
+    values.iter().zip(map).filter(|(_, &m)| m != REMOVED).map(|(&v, _)| v).collect()
+}
+
 /// An operation applied to every column of the particle set in turn.
 trait ColumnOp {
     fn apply<T: Copy>(&mut self, column: &mut Vec<T>);

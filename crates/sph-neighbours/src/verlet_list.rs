@@ -14,7 +14,7 @@
 
 use crate::{CellList, NeighbourError, NeighbourSearch};
 use rayon::prelude::*;
-use sph_core::{Periodicity, Real, Vector, REMOVED};
+use sph_core::{kept_rows, Periodicity, Real, Vector, REMOVED};
 use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Particles per task when the list is built in parallel.
@@ -272,12 +272,8 @@ impl<const D: usize> VerletList<D> {
         {
             return false;
         }
-        let keep = |v: &[Real]| -> Vec<Real> {
-            v.iter().zip(map).filter(|(_, &m)| m != REMOVED).map(|(&x, _)| x).collect()
-        };
-        let kept: Vec<Vector<D>> =
-            self.reference.iter().zip(map).filter(|(_, &m)| m != REMOVED).map(|(x, _)| *x).collect();
-        let kept_h = if self.reference_h.is_empty() { Vec::new() } else { keep(&self.reference_h) };
+        let kept = kept_rows(&self.reference, map);
+        let kept_h = kept_rows(&self.reference_h, map);
         let h_min = |h: &[Real]| h.iter().copied().fold(Real::INFINITY, Real::min);
         if !kept_h.is_empty() && h_min(&kept_h) != h_min(&self.reference_h) {
             return false;
@@ -304,10 +300,7 @@ impl<const D: usize> VerletList<D> {
         }
         self.offsets.truncate(row + 1);
         self.entries.truncate(w);
-        if !self.passive.is_empty() {
-            self.passive =
-                self.passive.iter().zip(map).filter(|(_, &m)| m != REMOVED).map(|(&p, _)| p).collect();
-        }
+        self.passive = kept_rows(&self.passive, map);
         self.reference = kept;
         self.reference_h = kept_h;
         self.generation = Some(generation);

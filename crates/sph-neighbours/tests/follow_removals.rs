@@ -6,7 +6,7 @@
 //! must refuse and change nothing.
 
 use proptest::prelude::*;
-use sph_core::{Periodicity, Real, Vector, REMOVED};
+use sph_core::{kept_rows, Periodicity, Real, Vector, REMOVED};
 use sph_neighbours::{NeighbourSearch, VerletList};
 
 /// A cloud in [0, 1)^D (as a periodic axis of length 1 would hold it), passive flags and
@@ -38,10 +38,6 @@ fn renumbering(gone: &[bool]) -> Vec<u32> {
         .collect()
 }
 
-fn kept<T: Copy>(v: &[T], map: &[u32]) -> Vec<T> {
-    v.iter().zip(map).filter(|(_, &m)| m != REMOVED).map(|(&x, _)| x).collect()
-}
-
 fn rows<const D: usize>(list: &VerletList<D>, n: usize) -> Vec<Vec<u32>> {
     (0..n).map(|i| list.neighbours(i).to_vec()).collect()
 }
@@ -70,7 +66,7 @@ fn check<const D: usize>(pts: &[([Real; D], bool, Real, bool)], per: Periodicity
     }
     let before = rows(&list, x.len());
     let map = renumbering(&gone);
-    let (kx, kh, kp) = (kept(&x, &map), kept(&hs, &map), kept(&passive, &map));
+    let (kx, kh, kp) = (kept_rows(&x, &map), kept_rows(&hs, &map), kept_rows(&passive, &map));
     if !list.follow_removals(&map, 8) {
         assert_eq!(list.generation(), Some(7), "a refused removal leaves the list as it was");
         assert_eq!(rows(&list, x.len()), before, "a refused removal leaves the rows as they were");
@@ -112,25 +108,34 @@ fn keep_bounds<const D: usize>(pts: &mut [([Real; D], bool, Real, bool)], per: P
     pts.iter_mut().min_by(|a, b| a.2.total_cmp(&b.2)).unwrap().3 = false;
 }
 
+/// A removal that keeps the box's bounds, on the periodic axes `periodic` of [0, 1)^D: it
+/// must be followed, and exactly.
+fn a_removal_inside_the_box<const D: usize>(
+    mut pts: Vec<([Real; D], bool, Real, bool)>,
+    periodic: [bool; D],
+    variable: bool,
+) -> Result<(), TestCaseError> {
+    let per = (0..D).filter(|&d| periodic[d]).fold(Periodicity::<D>::none(), |p, d| p.with_axis(d, 0.0, 1.0));
+    keep_bounds(&mut pts, per);
+    prop_assert!(check(&pts, per, variable), "a removal inside the box was not followed");
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
 
     #[test]
     fn a_followed_removal_is_the_list_rebuilt_from_the_kept_positions_3d(
-        mut pts in cloud::<3>(150), periodic in any::<[bool; 3]>(), variable in any::<bool>(),
+        pts in cloud::<3>(150), periodic in any::<[bool; 3]>(), variable in any::<bool>(),
     ) {
-        let per = (0..3).filter(|&d| periodic[d]).fold(Periodicity::<3>::none(), |p, d| p.with_axis(d, 0.0, 1.0));
-        keep_bounds(&mut pts, per);
-        prop_assert!(check(&pts, per, variable), "a removal inside the box was not followed");
+        a_removal_inside_the_box(pts, periodic, variable)?;
     }
 
     #[test]
     fn a_followed_removal_is_the_list_rebuilt_from_the_kept_positions_2d(
-        mut pts in cloud::<2>(120), periodic in any::<[bool; 2]>(), variable in any::<bool>(),
+        pts in cloud::<2>(120), periodic in any::<[bool; 2]>(), variable in any::<bool>(),
     ) {
-        let per = (0..2).filter(|&d| periodic[d]).fold(Periodicity::<2>::none(), |p, d| p.with_axis(d, 0.0, 1.0));
-        keep_bounds(&mut pts, per);
-        prop_assert!(check(&pts, per, variable), "a removal inside the box was not followed");
+        a_removal_inside_the_box(pts, periodic, variable)?;
     }
 
     #[test]
