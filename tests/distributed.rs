@@ -29,7 +29,7 @@ fn undivided_run(case: &sph_cases::case::Case) -> ParticleSet<2> {
     for _ in 0..STEPS {
         solver.step().unwrap();
     }
-    solver.particles().clone()
+    solver.own_particles().into_owned()
 }
 
 struct Divided {
@@ -37,6 +37,11 @@ struct Divided {
     rebalances: u64,
     settlements: u64,
     halo: Vec<usize>,
+    /// Each rank's symmetry-plane images at the end, and how many times it laid them.
+    images: Vec<(usize, u64)>,
+    /// The splits each rank's refinement made during the steps (the initial refinement,
+    /// made alike on every rank before the division, left out).
+    splits: Vec<u64>,
     time: Real,
 }
 
@@ -62,6 +67,7 @@ fn divided_at(
 ) -> Divided {
     let results = threads(ranks, |comm| {
         let (solver, _) = build::solver::<2>(case).unwrap();
+        let initial = solver.refined().splits;
         let o = options(&solver);
         let mut d = match &cuts {
             None => Distributed::new(comm, solver, o).unwrap(),
@@ -71,11 +77,15 @@ fn divided_at(
             d.step().unwrap();
         }
         let halo = d.counts().halo;
-        (d.gather().unwrap(), d.rebalances(), halo, d.solver().time(), d.settlements())
+        let images = d.solver().symmetry().map_or((0, 0), |m| (m.image_count(), m.layings()));
+        let splits = d.solver().refined().splits - initial;
+        (d.gather().unwrap(), d.rebalances(), (halo, images, splits), d.solver().time(), d.settlements())
     });
-    let halo = results.iter().map(|r| r.2).collect();
+    let halo = results.iter().map(|r| r.2 .0).collect();
+    let images = results.iter().map(|r| r.2 .1).collect();
+    let splits = results.iter().map(|r| r.2 .2).collect();
     let (p, rebalances, _, time, settlements) = results.into_iter().next().unwrap();
-    Divided { particles: p.unwrap(), rebalances, settlements, halo, time }
+    Divided { particles: p.unwrap(), rebalances, settlements, halo, images, splits, time }
 }
 
 /// The largest differences of position (relative to the tank length), velocity (relative to
@@ -199,6 +209,166 @@ fn a_halo_short_of_the_support_is_seen() {
     let diff = differences(&whole, &divided(2, short).particles);
     println!("halo of half the support: differences {diff:?}");
     assert!(diff[2] > 1e-6, "a cut halo went unseen: {diff:?}");
+}
+
+/// The right half of a dam break whose column stands in the middle of the tank (16a wide, the
+/// column 2a wide and 2a high, a = 57.15 mm, dp = a/16), with the centre line x = 0 a symmetry
+/// plane (tests/symmetry.rs shows it is the half of the whole run), and walls `boundary`.
+fn half_dam_break(boundary: &str) -> sph_cases::case::Case {
+    let a: Real = 0.05715;
+    let geometry = format!(
+        "Geometry(tank_min: [0.0, 0.0], tank_max: [{}, {}], fluid: [FluidBlock(min: [0.0, 0.0], \
+         max: [{a}, {}])], symmetry_plane: Some(TankFace(axis: 0, side: Low)))",
+        8.0 * a,
+        4.0 * a,
+        2.0 * a
+    );
+    let dp = format!("{}", a / 16.0);
+    common::case_with(
+        "dam_break_2d.ron",
+        &[
+            ("dp", dp.as_str()),
+            ("boundary", boundary),
+            ("front", "None"),
+            ("validation", "None"),
+            ("gauges", "[]"),
+            ("geometry", geometry.as_str()),
+        ],
+    )
+}
+
+/// A symmetry plane across ranks. Each rank lays the images of what it holds, its neighbours'
+/// copies included, so the images near a cut are whole without being sent; the images draw
+/// no ids, so every rank's id counter stays in step. The half dam break:
+/// - cut along y (axis 1) on two ranks, so the plane spans both slabs (as a hull's centre
+///   plane spans a towing tank's), with Dynamic and with Adami walls (whose rows are set from
+///   the fluid, images included);
+/// - cut along x on three ranks, the plane in the first slab only.
+///
+/// Each must be the undivided run to round-off after 200 steps, with images on every rank
+/// whose slab meets the plane, and the halo refreshed in place between settlements (the
+/// images' layings are followed by id, not settled).
+#[test]
+fn a_symmetry_plane_steps_across_slabs_as_the_undivided_run() {
+    for (boundary, axis, ranks) in [("Dynamic", 1, 2), ("Adami", 1, 2), ("Dynamic", 0, 3)] {
+        let case = half_dam_break(boundary);
+        let whole = undivided_run(&case);
+        let options = |solver: &sph_solver::Solver<2>| Decomposition {
+            axis: Some(axis),
+            ..case_options(&case, 0)(solver)
+        };
+        let d = divided_run(&case, ranks, options);
+        let diff = differences_over(&whole, &d.particles, 8.0 * 0.05715);
+        println!(
+            "{boundary}, cut along axis {axis} on {ranks} ranks: {} particles, halo {:?}, images (count, \
+             layings) {:?}, settlements {}, differences {diff:?}",
+            whole.len(),
+            d.halo,
+            d.images,
+            d.settlements
+        );
+        assert!(d.halo.iter().all(|&h| h > 0), "every rank holds a halo: {:?}", d.halo);
+        let imaging = if axis == 1 { ranks } else { 1 };
+        assert!(
+            d.images[..imaging].iter().all(|&(n, _)| n > 0),
+            "images on the plane's ranks: {:?}",
+            d.images
+        );
+        assert!(d.settlements < STEPS as u64 / 2, "{} settlements in {STEPS} steps", d.settlements);
+        for (what, e) in ["position", "velocity", "density"].iter().zip(diff) {
+            assert!(e <= 1e-12, "{boundary}, {ranks} ranks: {what} differs by {e:e} (relative)");
+        }
+    }
+}
+
+/// Pairs the particles of `a` with those of `b`: by id where the same id is the same particle
+/// (within `tol` m), else by position (the nearest, within `tol`, each used once). A run across
+/// ranks numbers what its refinement creates in a step in blocks by rank, one process in the
+/// order it splits, so the same block of ids can name the same daughters in another order.
+/// Returns the pairs and how many were paired by position.
+fn paired(a: &ParticleSet<2>, b: &ParticleSet<2>, tol: Real) -> (Vec<(usize, usize)>, usize) {
+    assert_eq!(common::sorted_ids(a), common::sorted_ids(b), "the same ids and kinds");
+    let index: std::collections::HashMap<u64, usize> =
+        b.ids().iter().enumerate().map(|(k, id)| (id.0, k)).collect();
+    let near = |i: usize, k: usize| (a.positions()[i] - b.positions()[k]).norm() < tol;
+    let (mut pairs, mut left) = (Vec::new(), Vec::new());
+    let mut used = vec![false; b.len()];
+    for i in 0..a.len() {
+        let k = index[&a.ids()[i].0];
+        if near(i, k) {
+            pairs.push((i, k));
+            used[k] = true;
+        } else {
+            left.push(i);
+        }
+    }
+    let free: Vec<usize> = (0..b.len()).filter(|&k| !used[k]).collect();
+    for &i in &left {
+        let k = *free
+            .iter()
+            .filter(|&&k| !used[k] && a.kinds()[i] == b.kinds()[k])
+            .min_by(|&&k, &&l| {
+                let d = |m: usize| (a.positions()[i] - b.positions()[m]).norm();
+                d(k).total_cmp(&d(l))
+            })
+            .expect("a particle left to pair");
+        assert!(
+            near(i, k),
+            "id {} ({:?} at {:?}): no particle of the other run within {tol} m (the nearest at {:?}, id {}; \
+             the same id at {:?}; {} of {} left to pair by position)",
+            a.ids()[i].0,
+            a.kinds()[i],
+            a.positions()[i],
+            b.positions()[k],
+            b.ids()[k].0,
+            b.positions()[index[&a.ids()[i].0]],
+            left.len(),
+            a.len()
+        );
+        used[k] = true;
+        pairs.push((i, k));
+    }
+    (pairs, left.len())
+}
+
+/// Refinement across ranks: the towing-tank cylinder at dp = D/6 with a ring of level 1 (the
+/// square pattern: four daughters) 0.1 m around it, a pass every 10 steps, cut through the
+/// cylinder's centre (x = 1.5 m) so the ring spans both slabs. Each rank splits its own
+/// particles, every rank fits h when any rank split (one process fits it whenever it split
+/// anywhere), the ranks number their daughters in consecutive blocks, and the halo reaches
+/// the smoothing's width (three supports). Without merges (which choose their groups by id,
+/// and among one rank's particles) the divided run must be the undivided one to round-off
+/// after 200 steps, with splits on both ranks during the steps.
+#[test]
+fn refinement_steps_across_slabs_as_the_undivided_run() {
+    let ring =
+        "Some((pattern: Square, merge: false, every: 10, regions: [Band(body: 0, width: 0.1, level: 1)]))";
+    let case =
+        common::case_with("cylinder_re20_2d.ron", &[("dp", "0.016666666666666666"), ("refinement", ring)]);
+    let whole = undivided_run(&case);
+    let d = divided_at(&case, 2, case_options(&case, 0), Some(vec![1.5]));
+    let (pairs, by_position) = paired(&whole, &d.particles, 1e-6);
+    let v_max = whole.velocities().iter().map(|v| v.norm()).fold(0.0, Real::max);
+    let mut diff = [0.0 as Real; 3];
+    for &(i, k) in &pairs {
+        diff[0] = diff[0].max((whole.positions()[i] - d.particles.positions()[k]).norm() / 2.7);
+        diff[1] = diff[1].max((whole.velocities()[i] - d.particles.velocities()[k]).norm() / v_max);
+        diff[2] = diff[2].max((whole.densities()[i] - d.particles.densities()[k]).abs() / 1000.0);
+        let (hi, hk) = (whole.smoothing_lengths()[i], d.particles.smoothing_lengths()[k]);
+        assert!((hi - hk).abs() <= 1e-12 * hi, "h {hi} against {hk}");
+    }
+    println!(
+        "refined cylinder, cut at 1.5 m: {} particles, splits per rank {:?}, halo {:?}, settlements {}, \
+         {by_position} paired by position, differences {diff:?}",
+        whole.len(),
+        d.splits,
+        d.halo,
+        d.settlements
+    );
+    assert!(d.splits.iter().all(|&n| n > 0), "splits on every rank during the steps: {:?}", d.splits);
+    for (what, e) in ["position", "velocity", "density"].iter().zip(diff) {
+        assert!(e <= 1e-12, "{what} differs by {e:e} (relative)");
+    }
 }
 
 /// Cuts through the open boundaries' zones: the cylinder's inlet (x from -0.067 to 0 m,

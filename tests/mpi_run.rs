@@ -54,7 +54,8 @@ fn check(file: &str, sets: &[(&str, &str)], length: Real) -> std::path::PathBuf 
     for _ in 0..STEPS {
         solver.step().unwrap();
     }
-    let whole = solver.particles();
+    // A symmetry plane's images are halo rows: the snapshot pieces hold the own particles.
+    let whole = solver.own_particles();
     let out = common::out_dir(&format!("mpi_run-{}", case.name));
     mpirun(file, sets, &out);
     let state = common::last_snapshot(&out, 2);
@@ -84,6 +85,68 @@ fn two_mpi_processes_step_as_one() {
 #[test]
 fn the_towing_tank_cylinder_on_two_processes_steps_as_one() {
     check("cylinder_re20_2d.ron", &[("dp", "0.016666666666666666")], 2.7);
+}
+
+/// Refinement across two processes: the towing-tank cylinder with a refined ring (level 1,
+/// a pass every 10 steps, no merges; tests/distributed.rs cuts through the ring on thread
+/// ranks). Each process splits its own particles and the two number their daughters in
+/// consecutive blocks; the daughters are matched by id.
+#[test]
+fn refinement_on_two_processes_steps_as_one() {
+    let ring =
+        "Some((pattern: Square, merge: false, every: 10, regions: [Band(body: 0, width: 0.1, level: 1)]))";
+    check(
+        "cylinder_re20_2d.ron",
+        &[("dp", "0.016666666666666666"), ("refinement", ring), ("name", "\"refined_cylinder\"")],
+        2.7,
+    );
+}
+
+/// A symmetry plane across two processes: the right half of a dam break whose column (2a wide
+/// and high, a = 57.15 mm, dp = a/16) stands in the middle of a tank 4a wide and 8a tall, run
+/// as its half with the centre line a symmetry plane. The tank is taller than wide, so the
+/// processes' slabs are cut along y and the plane spans both: each lays the images of what it
+/// holds, its neighbour's copies included (tests/distributed.rs checks more layouts on thread
+/// ranks).
+#[test]
+fn a_symmetry_plane_on_two_processes_steps_as_one() {
+    let a: Real = 0.05715;
+    let geometry = format!(
+        "Geometry(tank_min: [0.0, 0.0], tank_max: [{}, {}], fluid: [FluidBlock(min: [0.0, 0.0], \
+         max: [{a}, {}])], symmetry_plane: Some(TankFace(axis: 0, side: Low)))",
+        2.0 * a,
+        8.0 * a,
+        2.0 * a
+    );
+    let dp = format!("{}", a / 16.0);
+    let sets = [
+        ("dp", dp.as_str()),
+        ("front", "None"),
+        ("validation", "None"),
+        ("gauges", "[]"),
+        ("geometry", geometry.as_str()),
+        ("name", "\"half_dam_break\""),
+    ];
+    let out = check("dam_break_2d.ron", &sets, 8.0 * a);
+    // Both processes' pieces reach the plane: the cut runs along y, across it.
+    for rank in 0..2 {
+        let piece = sph_io::VtuFile::read(&last_piece(&out, rank)).unwrap();
+        let x_min = piece.f64s("Points").unwrap().iter().step_by(3).fold(Real::INFINITY, |m, &x| m.min(x));
+        assert!(x_min < a / 16.0, "rank {rank}'s piece reaches the plane x = 0: nearest x {x_min} m");
+    }
+}
+
+/// Rank `rank`'s piece of the last snapshot under `out`.
+fn last_piece(out: &Path, rank: usize) -> std::path::PathBuf {
+    let vtk = out.join("vtk");
+    let mut pvtu: Vec<String> = std::fs::read_dir(&vtk)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.ends_with(".pvtu"))
+        .collect();
+    pvtu.sort();
+    let stem = pvtu.last().expect("a .pvtu was written").trim_end_matches(".pvtu").to_string();
+    vtk.join(format!("{stem}_{rank}.vtu"))
 }
 
 /// The coarse hydrofoil: the same particles, and the same `forces.csv` as the run in one

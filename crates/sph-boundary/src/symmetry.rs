@@ -23,7 +23,7 @@
 
 use sph_core::{
     kept_rows, FieldHandle, ParticleKind, ParticleSet, Real, State, SymmetryPlane, Vector, HALO_FIELD,
-    REMOVED,
+    HALO_IMAGE, REMOVED,
 };
 
 use crate::BoundaryError;
@@ -79,18 +79,15 @@ impl<const D: usize> Mirror<D> {
         self.plane
     }
 
-    /// Registers the halo field that marks the images (a set must not have one already: a
-    /// distributed run's halo and a symmetry plane do not share it yet) and lays the first
-    /// images. Call it once the parts have registered their fields, so the images carry them.
+    /// Registers the halo field that marks the images (or takes the one a distributed run
+    /// registered: its copies of other processes' particles are imaged too, each process
+    /// laying the images of what it holds) and lays the first images. Call it once the parts
+    /// have registered their fields, so the images carry them.
     pub fn initialise(&mut self, particles: &mut ParticleSet<D>) -> Result<(), BoundaryError> {
-        if particles.scalar_field(HALO_FIELD).is_some() {
-            return Err(setup(
-                "the particles already hold halo copies (a distributed run); a symmetry plane \
-                              is not supported across ranks yet"
-                    .into(),
-            ));
-        }
-        let halo = particles.add_scalar_field(HALO_FIELD).map_err(|e| setup(e.to_string()))?;
+        let halo = match particles.scalar_field(HALO_FIELD) {
+            Some(h) => h,
+            None => particles.add_scalar_field(HALO_FIELD).map_err(|e| setup(e.to_string()))?,
+        };
         self.halo = Some(halo);
         self.return_crossed(particles);
         self.lay(particles);
@@ -110,7 +107,7 @@ impl<const D: usize> Mirror<D> {
             .copy_reflected(&self.sources, &self.images, &self.plane)
             .map_err(|e| setup(e.to_string()))?;
         let flag = particles.scalar_mut(halo);
-        self.images.iter().for_each(|&k| flag[k] = 1.0);
+        self.images.iter().for_each(|&k| flag[k] = HALO_IMAGE);
         Ok(())
     }
 
@@ -260,17 +257,19 @@ impl<const D: usize> Mirror<D> {
         self.returned += crossed.len() as u64;
     }
 
-    /// Drops the images and lays new ones of every particle within `width + skin` of the plane.
+    /// Drops the images and lays new ones of every particle within `width + skin` of the
+    /// plane: its own and, in a distributed run, the copies of its neighbours' particles (so
+    /// the images near a cut are whole without sending any).
     fn lay(&mut self, particles: &mut ParticleSet<D>) {
         let Some(halo) = self.halo else { return };
-        let flags: Vec<bool> = particles.scalar(halo).iter().map(|&f| f != 0.0).collect();
+        let flags: Vec<bool> = particles.scalar(halo).iter().map(|&f| f == HALO_IMAGE).collect();
         particles.remove_where(|i| flags[i]);
         let reach = self.width + self.skin;
         self.sources =
             (0..particles.len()).filter(|&i| self.plane.depth(&particles.positions()[i]) < reach).collect();
         self.images = particles.append_reflected(&self.sources, &self.plane).collect();
         let flag = particles.scalar_mut(halo);
-        self.images.iter().for_each(|&k| flag[k] = 1.0);
+        self.images.iter().for_each(|&k| flag[k] = HALO_IMAGE);
         self.reference = particles.positions().to_vec();
         self.generation = particles.generation();
         self.layings += 1;
@@ -284,7 +283,7 @@ fn setup(message: String) -> BoundaryError {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use sph_core::NewParticle;
+    use sph_core::{NewParticle, HALO_COPY};
 
     /// A 2D lattice of fluid, spacing 0.1 m, x in (0, 1), y in (0, 0.5), with a row of walls
     /// below it; the plane is x = 0.
@@ -407,9 +406,57 @@ mod tests {
         assert!(e.contains("-1"), "{e}");
         let bad = SymmetryPlane { axis: 2, at: 0.0, domain_above: true };
         assert!(Mirror::<2>::new(bad, 0.2, 0.1).is_err());
+    }
+
+    /// In a distributed run the set holds copies of another process's particles (flag
+    /// HALO_COPY) besides its own: the copies near the plane are imaged too, a laying keeps
+    /// them (it drops only images), and the images take their particles' ids marked, drawing
+    /// nothing from the id counter.
+    #[test]
+    fn copies_of_another_process_are_imaged_and_kept() {
         let mut p = block();
-        p.add_scalar_field(HALO_FIELD).unwrap();
-        let e = Mirror::<2>::new(plane(), 0.2, 0.1).unwrap().initialise(&mut p).unwrap_err().to_string();
-        assert!(e.contains("ranks"), "{e}");
+        let halo = p.add_scalar_field(HALO_FIELD).unwrap();
+        // The top row (y = 0.45) stands for a neighbour's copies.
+        let copies: Vec<usize> = (0..p.len()).filter(|&i| p.positions()[i][1] > 0.4).collect();
+        copies.iter().for_each(|&i| p.scalar_mut(halo)[i] = HALO_COPY);
+        let (n, next) = (p.len(), p.next_id());
+        let mut m = Mirror::<2>::new(plane(), 0.2, 0.02).unwrap();
+        m.initialise(&mut p).unwrap();
+        let near = (0..n).filter(|&i| p.positions()[i][0] < 0.22).count();
+        assert_eq!(m.image_count(), near);
+        let copy_near = copies.iter().filter(|&&i| p.positions()[i][0] < 0.22).count();
+        assert!(copy_near > 0);
+        let flags = p.scalar(halo);
+        assert_eq!(flags.iter().filter(|&&f| f == HALO_COPY).count(), copies.len());
+        assert_eq!(flags.iter().filter(|&&f| f == HALO_IMAGE).count(), near);
+        assert_eq!(p.next_id(), next, "images draw no ids");
+        for k in n..p.len() {
+            let id = p.ids()[k];
+            assert!(id.is_image());
+            let source = (0..n).find(|&i| p.ids()[i].image() == id).expect("the image's particle");
+            assert_eq!(
+                p.positions()[k],
+                Vector::<2>::new(-p.positions()[source][0], p.positions()[source][1])
+            );
+        }
+        // A laying afresh (the set changed) drops the images alone.
+        p.push(NewParticle { position: Vector::<2>::new(0.5, 0.3), ..fluid_like(&p, 0) });
+        m.update(&mut p).unwrap();
+        let flags = p.scalar(halo);
+        assert_eq!(flags.iter().filter(|&&f| f == HALO_COPY).count(), copies.len());
+        assert_eq!(flags.iter().filter(|&&f| f == HALO_IMAGE).count(), near);
+        assert_eq!(m.layings(), 2);
+    }
+
+    fn fluid_like(p: &ParticleSet<2>, i: usize) -> NewParticle<2> {
+        NewParticle {
+            position: p.positions()[i],
+            velocity: p.velocities()[i],
+            mass: p.masses()[i],
+            density: p.densities()[i],
+            pressure: p.pressures()[i],
+            smoothing_length: p.smoothing_lengths()[i],
+            kind: ParticleKind::Fluid,
+        }
     }
 }

@@ -18,9 +18,12 @@
 //!   observers' states); [`resume`] continues on as many ranks as wrote them, and the run
 //!   takes the steps it would have taken.
 //!
-//! What a distributed run cannot do is refused with a message, never run silently wrong:
-//! refinement (it creates particles from any fluid particle, whose ids a rank cannot yet draw
-//! without clashing with another's).
+//! - A symmetry plane: each rank lays the images of what it holds, its neighbours' copies
+//!   included (the images draw no ids). Refinement: each rank splits and merges its own
+//!   particles, every rank fits h when any rank's pass changed something, the ranks number
+//!   what they created in consecutive blocks (`Distributed::step`), and the halo reaches the
+//!   smoothing's width ([`halo_width`]). The refinement ledger is not in a distributed run's
+//!   `diagnostics.csv`.
 
 use crate::build;
 use crate::case::{BoundaryName, Case};
@@ -70,7 +73,10 @@ pub struct DistributedReport {
 /// - with open boundaries, one support and twice the thickest zone more: a buffer particle
 ///   in the halo takes its values from the fluid around its mirror image across the zone's
 ///   plane (up to twice the zone's thickness away), and a wall particle in the halo may read
-///   that buffer particle.
+///   that buffer particle;
+/// - with refinement, at least the reach of its smoothing of h (`sph_refine::SMOOTHING_WIDTH`
+///   times the support at level 0's h), which averages over the particles that far from each
+///   fluid particle.
 pub fn halo_width<const D: usize>(case: &Case, particles: &ParticleSet<D>) -> Real {
     let zone = case
         .geometry
@@ -79,7 +85,11 @@ pub fn halo_width<const D: usize>(case: &Case, particles: &ParticleSet<D>) -> Re
         .map(|z| case.open_layers(z) as Real * case.dp)
         .fold(0.0, Real::max);
     let open = if zone > 0.0 { case.kernel.support() * case.h() + 2.0 * zone } else { 0.0 };
-    pair_reach(case, particles) + open
+    let smoothing = match case.refinement {
+        Some(_) => sph_refine::SMOOTHING_WIDTH * case.kernel.support() * case.h(),
+        None => 0.0,
+    };
+    (pair_reach(case, particles) + open).max(smoothing)
 }
 
 /// How far past a plane a particle must see for the pair sums of this case, m: the kernel's
@@ -95,28 +105,6 @@ pub fn pair_reach<const D: usize>(case: &Case, particles: &ParticleSet<D>) -> Re
         _ => 0.0,
     };
     case.pair_reach_without_mirrors() + mirror
-}
-
-/// Refuses what a distributed run cannot run right yet, naming the field: refinement
-/// creates particles anywhere in the fluid, whose ids a rank cannot yet draw without
-/// clashing with another rank's; a symmetry plane's images are halo rows of their own.
-pub fn check_supported(case: &Case) -> Result<(), CaseError> {
-    if case.refinement.is_some() {
-        return Err(CaseError::invalid(
-            "refinement",
-            "Some(..)",
-            "left out in a distributed run (not supported across ranks yet)",
-        ));
-    }
-    if let Some(face) = case.geometry.symmetry_plane {
-        return Err(CaseError::invalid(
-            "geometry.symmetry_plane",
-            format!("Some({face:?})"),
-            "None in a distributed run (its images are halo rows, which a run across ranks keeps for \
-             its neighbours; not supported across ranks yet)",
-        ));
-    }
-    Ok(())
 }
 
 /// The outputs of the case that a distributed run does not write yet (said at the start):
@@ -444,7 +432,6 @@ fn drive<const D: usize, C: Communicator + 'static>(
     comm: C,
     resume: Option<&State>,
 ) -> Result<DistributedReport, CaseError> {
-    check_supported(case)?;
     let ranks = comm.size();
     let (solver, _) = build::solver::<D>(case)?;
     let options = decomposition(case, solver.particles());

@@ -28,10 +28,18 @@ pub type Real = f64;
 /// A vector in `D` dimensions (2 or 3); positions in m, velocities in m/s.
 pub type Vector<const D: usize> = nalgebra::SVector<Real, D>;
 
-/// The extra scalar field that marks a halo particle (1) in a distributed run: a copy of a
-/// particle another process owns, there for the sums of this process's own particles. The
-/// solver leaves halo particles out of the time step and of the loads.
+/// The extra scalar field that marks a halo row: [`HALO_COPY`] in a distributed run, a copy of
+/// a particle another process owns, there for the sums of this process's own particles;
+/// [`HALO_IMAGE`] for a symmetry plane's mirror image. The solver leaves halo rows out of the
+/// time step, the loads and the output; 0 marks a particle of this process's own.
 pub const HALO_FIELD: &str = "halo";
+
+/// The [`HALO_FIELD`] value of a copy of another process's particle.
+pub const HALO_COPY: Real = 1.0;
+
+/// The [`HALO_FIELD`] value of a symmetry plane's mirror image (of an own particle or of a
+/// copy: each process lays the images of what it holds).
+pub const HALO_IMAGE: Real = 2.0;
 
 /// Standard gravity, m/s^2.
 pub const STANDARD_GRAVITY: Real = 9.81;

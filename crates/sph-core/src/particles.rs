@@ -30,9 +30,28 @@ impl ParticleKind {
 }
 
 /// A stable particle identifier. Ids are handed out in increasing order and never reused,
-/// whatever particles are created, removed or reordered.
+/// whatever particles are created, removed or reordered. A symmetry plane's mirror image has
+/// the id of its particle with [`ParticleId::IMAGE_BIT`] set, drawn from no counter: so the
+/// ids a run hands out do not depend on how many images it holds (in a distributed run,
+/// every process lays the images of what it holds, and the inlets rely on every process's
+/// counter staying in step).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct ParticleId(pub u64);
+
+impl ParticleId {
+    /// The bit that marks an image's id (the counter stays below it: 2^63 particles).
+    pub const IMAGE_BIT: u64 = 1 << 63;
+
+    /// The id of the mirror image of the particle with this id.
+    pub const fn image(self) -> ParticleId {
+        ParticleId(self.0 | Self::IMAGE_BIT)
+    }
+
+    /// Whether this is an image's id.
+    pub const fn is_image(self) -> bool {
+        self.0 & Self::IMAGE_BIT != 0
+    }
+}
 
 /// Handle of an extra per-particle field registered with
 /// [`ParticleSet::add_scalar_field`] or [`ParticleSet::add_vector_field`].
@@ -201,6 +220,36 @@ impl<const D: usize> ParticleSet<D> {
     /// The id the next particle pushed will get.
     pub fn next_id(&self) -> ParticleId {
         ParticleId(self.next_id)
+    }
+
+    /// Adds `by` to every id from `first` on (images left alone) and sets the id counter to
+    /// `next`: for a distributed run, where each rank's refinement numbered the particles it
+    /// created from the same `first`, and the ranks then take consecutive blocks of ids, so
+    /// ids stay unique over the run and every rank's counter stays in step. Refused, with
+    /// nothing changed, if `first` is past the counter, a shifted id would overflow or not
+    /// lie below `next`, or `next` reaches the images' id bit. The structure, and with it the
+    /// generation, are unchanged.
+    pub fn shift_ids_from(&mut self, first: ParticleId, by: u64, next: ParticleId) -> Result<()> {
+        let bad = |problem: String| {
+            CoreError::invalid(
+                "shifted ids",
+                problem,
+                "first <= the id counter, every shifted id below next < 2^63",
+            )
+        };
+        if first.0 > self.next_id || next.0 < first.0 || next.0 >= ParticleId::IMAGE_BIT {
+            return Err(bad(format!("first {}, next {}, counter {}", first.0, next.0, self.next_id)));
+        }
+        let moved = |id: &ParticleId| !id.is_image() && id.0 >= first.0;
+        for id in self.id.iter().filter(|id| moved(id)) {
+            match id.0.checked_add(by) {
+                Some(t) if t < next.0 => {}
+                _ => return Err(bad(format!("id {} shifted by {by} is not below next {}", id.0, next.0))),
+            }
+        }
+        self.id.iter_mut().filter(|id| moved(id)).for_each(|id| id.0 += by);
+        self.next_id = next.0;
+        Ok(())
     }
 
     /// Reserves room for `additional` more particles in every column.
@@ -632,11 +681,15 @@ impl<const D: usize> ParticleSet<D> {
         let ids = s.counts(&key("id"))?;
         let n = ids.len();
         let next_id = s.count(&key("next_id"))?;
-        if next_id == u64::MAX {
-            return Err(bad("next_id", "holds the last id there is; no particle could be added".into()));
+        if next_id >= ParticleId::IMAGE_BIT {
+            return Err(bad(
+                "next_id",
+                format!("holds {next_id}; the counter stays below 2^63 (the images' id bit)"),
+            ));
         }
-        // Ids are unique and below the counter; they need not be sorted (reordering).
-        if let Some(&big) = ids.iter().find(|&&i| i >= next_id) {
+        // Ids are unique and below the counter (an image's with its bit cleared); they need
+        // not be sorted (reordering).
+        if let Some(&big) = ids.iter().find(|&&i| i & !ParticleId::IMAGE_BIT >= next_id) {
             return Err(bad("id", format!("holds id {big}, not below the id counter {next_id}")));
         }
         let mut sorted = ids.to_vec();
@@ -751,6 +804,37 @@ mod tests {
                 && s.smoothing_lengths()[i] == 0.1 + x
                 && s.scalar(f)[i] == 10.0 * x
         })
+    }
+
+    #[test]
+    fn ids_from_a_point_shift_into_a_block_and_the_counter_follows() {
+        let mut s = ParticleSet::<2>::new();
+        for k in 0..5 {
+            s.push(NewParticle {
+                position: Vector::<2>::new(k as Real, 0.0),
+                velocity: Vector::<2>::zeros(),
+                mass: 1.0,
+                density: 1000.0,
+                pressure: 0.0,
+                smoothing_length: 0.1,
+                kind: ParticleKind::Fluid,
+            });
+        }
+        let generation = s.generation();
+        // Ids 3 and 4 were this rank's new ones; another rank took 3 ids before them.
+        s.shift_ids_from(ParticleId(3), 3, ParticleId(9)).unwrap();
+        let ids: Vec<u64> = s.ids().iter().map(|i| i.0).collect();
+        assert_eq!(ids, vec![0, 1, 2, 6, 7]);
+        assert_eq!((s.next_id(), s.generation()), (ParticleId(9), generation));
+        // Refused, with nothing changed: a shifted id not below next, next below first,
+        // first past the counter, next at the images' bit.
+        for (first, by, next) in [(6, 2, 9), (6, 0, 5), (10, 0, 12), (0, 0, ParticleId::IMAGE_BIT)] {
+            assert!(
+                s.shift_ids_from(ParticleId(first), by, ParticleId(next)).is_err(),
+                "{first} {by} {next}"
+            );
+            assert_eq!((s.ids()[4], s.next_id()), (ParticleId(7), ParticleId(9)));
+        }
     }
 
     #[test]

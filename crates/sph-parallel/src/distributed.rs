@@ -6,7 +6,7 @@
 use crate::comm::Communicator;
 use crate::slabs::Slabs;
 use crate::ParallelError;
-use sph_core::{FieldHandle, ParticleKind, ParticleSet, Real, State, Vector, HALO_FIELD};
+use sph_core::{FieldHandle, ParticleKind, ParticleSet, Real, State, Vector, HALO_COPY, HALO_FIELD};
 use sph_solver::{Solver, TimeStepReduction};
 use std::sync::{Arc, Mutex};
 
@@ -111,7 +111,7 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         check_options(&options)?;
         let (rank, size) = (comm.rank(), comm.size());
         let p = solver.particles_mut();
-        let halo = p.add_scalar_field(HALO_FIELD)?;
+        let halo = halo_field(p)?;
         let axis = match options.axis {
             Some(a) if a < D => a,
             Some(a) => return Err(ParallelError::config("axis", a, "0, 1 or (in 3D) 2")),
@@ -129,7 +129,11 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
             None => local_cuts(p, axis, size, options.wall_weight)?,
             Some(c) => Slabs::new(axis, c)?,
         };
-        let elsewhere: Vec<bool> = p.positions().iter().map(|x| slabs.owner(x[axis]) != rank).collect();
+        // A symmetry plane's images of the whole set go too: each rank lays its own.
+        let elsewhere: Vec<bool> = {
+            let own = p.owns();
+            p.positions().iter().enumerate().map(|(i, x)| slabs.owner(x[axis]) != rank || !own(i)).collect()
+        };
         p.remove_where(|i| elsewhere[i]);
         let mut d = Self::assemble(comm, solver, slabs, halo, options);
         d.refresh_halo();
@@ -204,6 +208,7 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         let (rank, size) = (comm.rank(), comm.size());
         let comm = Arc::new(Mutex::new(comm));
         solver.set_time_step_reduction(Box::new(GlobalMin(comm.clone())));
+        solver.defer_refinement_fit();
         Self {
             comm,
             rank,
@@ -228,13 +233,19 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
     pub fn step(&mut self) -> Result<Real, ParallelError> {
         let first_new = self.solver.particles().next_id();
         let dt = self.solver.step();
-        if dt.is_ok() {
-            self.keep_own_new(first_new);
-        }
+        let refine_first = self.solver.refinement_first_id();
+        let refined_here = if dt.is_ok() {
+            self.keep_own_new(first_new, refine_first);
+            self.created_by_refinement(refine_first)
+        } else {
+            0
+        };
         let moved = if dt.is_ok() { self.moved() } else { 0.0 };
         // One collective tells every rank whether any failed (so none waits on a collective
-        // forever) and how far a particle anywhere has moved since the last settlement.
-        let all = self.comm().all_gather(&[if dt.is_ok() { 1.0 } else { 0.0 }, moved]);
+        // forever), how far a particle anywhere has moved since the last settlement, and how
+        // many particles each rank's refinement created.
+        let ok = if dt.is_ok() { 1.0 } else { 0.0 };
+        let all = self.comm().all_gather(&[ok, moved, refined_here as Real]);
         let failed = all.iter().any(|v| v[0] < 1.0);
         let moved = all.iter().map(|v| v[1]).fold(0.0, Real::max);
         let dt = match (dt, failed) {
@@ -242,6 +253,11 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
             (Err(e), _) => return Err(e.into()),
             (Ok(_), true) => return Err(ParallelError::PeerFailed { step: self.solver.steps() }),
         };
+        let created: Vec<u64> = all.iter().map(|v| v[2] as u64).collect();
+        let refined = created.iter().any(|&n| n > 0);
+        if refined {
+            self.number_refined(refine_first, &created)?;
+        }
         let every = self.options.rebalance_every;
         let rebalance_due = every > 0 && self.solver.steps().is_multiple_of(every);
         // Settle (new owners, a new halo) when a particle anywhere has moved half the skin, or
@@ -249,36 +265,77 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         let settle = rebalance_due || moved > 0.5 * self.options.skin;
         if !settle {
             self.refresh_in_place();
-            return Ok(dt);
-        }
-        self.drop_halo();
-        self.migrate();
-        if rebalance_due && self.rebalance()? {
+        } else {
+            self.drop_halo();
             self.migrate();
+            if rebalance_due && self.rebalance()? {
+                self.migrate();
+            }
+            self.refresh_halo();
         }
-        self.refresh_halo();
+        // A refinement pass changed the particles somewhere (and so the set, so the above
+        // settled): every rank fits h now that its halo holds every rank's new particles, as
+        // one process fits it after its pass, and sends its own rows' new h to the copies.
+        self.solver.fit_refinement(refined)?;
+        if refined {
+            self.refresh_in_place();
+        }
         Ok(dt)
     }
 
-    /// Removes the particles created in the last step (ids from `first_new` on) that lie in
-    /// another rank's slab. An inlet creates its particles on every rank, the same ones with
-    /// the same ids (its books are the same on every rank), and each rank keeps its own: one
-    /// copy of each, with the id one process gives it.
-    fn keep_own_new(&mut self, first_new: sph_core::ParticleId) {
+    /// Removes the particles the open boundaries created in the last step (ids from
+    /// `first_new` to `refine_first`) that lie in another rank's slab. An inlet creates its
+    /// particles on every rank, the same ones with the same ids (its books are the same on
+    /// every rank), and each rank keeps its own: one copy of each, with the id one process
+    /// gives it. (Refinement's particles, from `refine_first` on, are this rank's own: those
+    /// past a cut move to their owner at the settlement the changed set brings.)
+    fn keep_own_new(&mut self, first_new: sph_core::ParticleId, refine_first: sph_core::ParticleId) {
         let (axis, rank) = (self.slabs.axis(), self.rank);
         let p = self.solver.particles();
-        if p.next_id() == first_new {
+        if refine_first == first_new {
             return;
         }
-        let elsewhere: Vec<bool> = p
-            .ids()
-            .iter()
-            .zip(p.positions())
-            .map(|(id, x)| id.0 >= first_new.0 && self.slabs.owner(x[axis]) != rank)
-            .collect();
+        // Own rows only: a symmetry plane's images (ids marked, above any counter) are halo
+        // rows, laid anew by each rank from what it holds.
+        let elsewhere: Vec<bool> = {
+            let own = p.owns();
+            (0..p.len())
+                .map(|i| {
+                    let id = p.ids()[i];
+                    own(i)
+                        && !id.is_image()
+                        && id.0 >= first_new.0
+                        && id.0 < refine_first.0
+                        && self.slabs.owner(p.positions()[i][axis]) != rank
+                })
+                .collect()
+        };
         if elsewhere.iter().any(|&e| e) {
             self.created_elsewhere += self.solver.particles_mut().remove_where(|i| elsewhere[i]) as u64;
         }
+    }
+
+    /// The particles this rank's refinement created in the last step (own rows with ids
+    /// from `refine_first` on).
+    fn created_by_refinement(&self, refine_first: sph_core::ParticleId) -> usize {
+        let p = self.solver.particles();
+        p.ids().iter().filter(|id| !id.is_image() && id.0 >= refine_first.0).count()
+    }
+
+    /// Every rank's refinement numbered what it created from the same `refine_first`; the
+    /// ranks take consecutive blocks in rank order instead (`created`: each rank's count), and
+    /// every counter moves past the last block, so ids stay unique over the run and the
+    /// counters in step for the inlets.
+    fn number_refined(
+        &mut self,
+        refine_first: sph_core::ParticleId,
+        created: &[u64],
+    ) -> Result<(), ParallelError> {
+        let before: u64 = created[..self.rank].iter().sum();
+        let total: u64 = created.iter().sum();
+        let next = sph_core::ParticleId(refine_first.0 + total);
+        self.solver.particles_mut().shift_ids_from(refine_first, before, next)?;
+        Ok(())
     }
 
     /// The particles this rank created and left to the rank whose slab they lie in (so the
@@ -313,7 +370,7 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
             // not bad input (and a rank that returned here alone would leave the others waiting).
             p.overwrite_encoded(rows, block).expect("a refreshed halo block decodes over its rows");
             let flag = p.scalar_mut(halo);
-            rows.iter().for_each(|&i| flag[i] = 1.0);
+            rows.iter().for_each(|&i| flag[i] = HALO_COPY);
         }
     }
 
@@ -328,22 +385,30 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         p.positions().iter().zip(&self.reference).map(|(x, r)| (x - r).norm()).fold(0.0, Real::max)
     }
 
-    /// After the solver reordered the rows, finds the rows of the last settlement again by
-    /// their ids; false (settle afresh) if the set is no longer the same particles.
+    /// After the solver reordered the rows (or a symmetry plane laid its images afresh),
+    /// finds the rows of the last settlement again by their ids; false (settle afresh) if the
+    /// set is no longer the same particles. Images are not followed: each is laid from a row
+    /// that is, and starts its own reference where it stands.
     fn follow_reordering(&mut self) -> bool {
         let p = self.solver.particles();
-        if p.len() != self.reference.len() || self.ids.len() != p.len() {
+        let real = |id: &u64| !sph_core::ParticleId(*id).is_image();
+        let now_real = p.ids().iter().filter(|id| real(&id.0)).count();
+        if self.ids.len() != self.reference.len() || now_real != self.ids.iter().filter(|id| real(id)).count()
+        {
             return false;
         }
         let at: std::collections::HashMap<u64, usize> =
-            p.ids().iter().enumerate().map(|(i, id)| (id.0, i)).collect();
-        let Some(new_of_old) = self.ids.iter().map(|id| at.get(id).copied()).collect::<Option<Vec<usize>>>()
-        else {
-            return false;
-        };
-        let mut reference = vec![Vector::<D>::zeros(); p.len()];
-        for (old, &new) in new_of_old.iter().enumerate() {
+            p.ids().iter().enumerate().filter(|(_, id)| real(&id.0)).map(|(i, id)| (id.0, i)).collect();
+        let mut new_of_old = vec![usize::MAX; self.ids.len()];
+        let mut reference = p.positions().to_vec();
+        for (old, id) in self.ids.iter().enumerate().filter(|(_, id)| real(id)) {
+            let Some(&new) = at.get(id) else { return false };
+            new_of_old[old] = new;
             reference[new] = self.reference[old];
+        }
+        // The rows sent and received are own rows and copies, never images.
+        if self.sent.iter().chain(&self.received).flatten().any(|&i| new_of_old[i] == usize::MAX) {
+            return false;
         }
         self.reference = reference;
         for rows in self.sent.iter_mut().chain(self.received.iter_mut()) {
@@ -421,6 +486,8 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         self.comm.lock().expect("communicator")
     }
 
+    /// Drops every halo row: the copies, and a symmetry plane's images (laid afresh from the
+    /// new set at the next step).
     fn drop_halo(&mut self) {
         let halo = self.halo;
         let p = self.solver.particles_mut();
@@ -451,12 +518,15 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         let axis = self.slabs.axis();
         let p = self.solver.particles();
         let mut out: Vec<Vec<usize>> = vec![Vec::new(); self.size];
-        for (i, x) in p.positions().iter().enumerate() {
-            for (d, rows) in out.iter_mut().enumerate() {
-                if d != self.rank
-                    && self.slabs.distance(d, x[axis]) < self.options.halo_width + self.options.skin
-                {
-                    rows.push(i);
+        {
+            let own = p.owns();
+            for (i, x) in p.positions().iter().enumerate().filter(|&(i, _)| own(i)) {
+                for (d, rows) in out.iter_mut().enumerate() {
+                    if d != self.rank
+                        && self.slabs.distance(d, x[axis]) < self.options.halo_width + self.options.skin
+                    {
+                        rows.push(i);
+                    }
                 }
             }
         }
@@ -502,7 +572,7 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
             let n = p.append_encoded(b).expect("ranks of one run share their particle fields");
             ranges[s] = (start..start + n).collect();
             if as_halo {
-                p.scalar_mut(halo)[start..].fill(1.0);
+                p.scalar_mut(halo)[start..].fill(HALO_COPY);
             }
         }
         ranges
@@ -566,7 +636,7 @@ fn restore_rank<const D: usize>(
             ),
         ));
     }
-    let halo = solver.particles_mut().add_scalar_field(HALO_FIELD)?;
+    let halo = halo_field(solver.particles_mut())?;
     solver.restore_state(s)?;
     let slabs = Slabs::new(saved[2] as usize, s.reals("parallel.cuts")?.to_vec())?;
     if slabs.len() != size {
@@ -596,6 +666,15 @@ fn restore_rank<const D: usize>(
     let mut books = [0; 7];
     books.copy_from_slice(s.counts_n("parallel.books", 7)?);
     Ok(Restored { slabs, halo, sent, received, reference, ids, books })
+}
+
+/// The halo field: the one a symmetry plane registered (its images are halo rows too, marked
+/// `HALO_IMAGE`, beside this run's copies, `HALO_COPY`), or a new one.
+fn halo_field<const D: usize>(p: &mut ParticleSet<D>) -> Result<FieldHandle, ParallelError> {
+    match p.scalar_field(HALO_FIELD) {
+        Some(h) => Ok(h),
+        None => Ok(p.add_scalar_field(HALO_FIELD)?),
+    }
 }
 
 /// A checkpoint record that does not fit this rank.

@@ -23,7 +23,7 @@ pub mod region;
 
 pub use ledger::Ledger;
 pub use pattern::{Pattern, Stencil};
-pub use refiner::{NoRefinement, Refinement, RefinementParams, Refiner};
+pub use refiner::{NoRefinement, Refinement, RefinementParams, Refiner, SMOOTHING_WIDTH};
 pub use region::{Band, BoxRegion, Region};
 
 use thiserror::Error;

@@ -9,18 +9,41 @@ use sph_kernels::Kernel;
 use sph_neighbours::{CellList, NeighbourSearch};
 
 /// The width of the kernel that smooths the h field, in nominal smoothing lengths of the
-/// level below the particle's own (level 0's for level 0).
-const SMOOTHING_WIDTH: Real = 3.0;
+/// level below the particle's own (level 0's for level 0): the smoothing reads particles up
+/// to this times the kernel's support radius at level 0's h away (a distributed run's halo
+/// must reach that far).
+pub const SMOOTHING_WIDTH: Real = 3.0;
 
 /// What the solver asks of a refinement scheme after each step.
+///
+/// A pass has two parts, so that a distributed run can tell every rank whether any rank
+/// changed its particles before the second ([`Refiner::settle`] then runs alike on every
+/// rank, as in one process): [`Refiner::pass`] splits and merges the particles this process
+/// owns (never a halo row), and [`Refiner::settle`] fits the fields around what any pass
+/// changed (the smoothing lengths). [`Refiner::apply`] is both, for a run in one process.
 pub trait Refiner<const D: usize>: Send {
     /// A short name for logs.
     fn name(&self) -> &'static str;
     /// Prepares the particles (registers fields) and refines the initial state; returns what
     /// that did.
     fn initialise(&mut self, particles: &mut ParticleSet<D>) -> Result<Ledger, RefineError>;
-    /// One pass after step `step`: splits and merges. Returns what it did.
-    fn apply(&mut self, particles: &mut ParticleSet<D>, step: u64) -> Result<Ledger, RefineError>;
+    /// Whether a pass is due after step `step`.
+    fn due(&self, step: u64) -> bool;
+    /// Splits and merges the own particles (not the halo rows). Returns what it did.
+    fn pass(&mut self, particles: &mut ParticleSet<D>) -> Result<Ledger, RefineError>;
+    /// After a pass: fits the fields to the new particles if `changed` (a pass changed the
+    /// particles here, or, in a distributed run, on any rank).
+    fn settle(&mut self, particles: &mut ParticleSet<D>, changed: bool) -> Result<(), RefineError>;
+    /// One pass after step `step` in one process, if due: splits, merges, and the fields
+    /// fitted. Returns what it did.
+    fn apply(&mut self, particles: &mut ParticleSet<D>, step: u64) -> Result<Ledger, RefineError> {
+        if !self.due(step) {
+            return Ok(Ledger::default());
+        }
+        let ledger = self.pass(particles)?;
+        self.settle(particles, ledger.splits + ledger.merges > 0)?;
+        Ok(ledger)
+    }
 }
 
 /// Uniform resolution: nothing is ever split or merged.
@@ -34,8 +57,14 @@ impl<const D: usize> Refiner<D> for NoRefinement {
     fn initialise(&mut self, _: &mut ParticleSet<D>) -> Result<Ledger, RefineError> {
         Ok(Ledger::default())
     }
-    fn apply(&mut self, _: &mut ParticleSet<D>, _: u64) -> Result<Ledger, RefineError> {
+    fn due(&self, _: u64) -> bool {
+        false
+    }
+    fn pass(&mut self, _: &mut ParticleSet<D>) -> Result<Ledger, RefineError> {
         Ok(Ledger::default())
+    }
+    fn settle(&mut self, _: &mut ParticleSet<D>, _: bool) -> Result<(), RefineError> {
+        Ok(())
     }
 }
 
@@ -155,9 +184,12 @@ impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
         let mut ledger = Ledger::default();
         let parents: Vec<usize> = {
             let (x, kind, level) = (particles.positions(), particles.kinds(), particles.scalar(lv));
+            // A halo row (a copy of another process's particle) is split by its owner.
+            let own = particles.owns();
             (0..particles.len())
                 .filter(|&i| {
-                    kind[i] == ParticleKind::Fluid
+                    own(i)
+                        && kind[i] == ParticleKind::Fluid
                         && (level[i] as u8) < self.max_level
                         && (level[i] as u8) < target_level(&self.regions, &x[i])
                 })
@@ -238,9 +270,15 @@ impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
         let n_group = self.params.stencil.pattern.daughters();
         let mut candidates: Vec<usize> = {
             let (x, kind, level) = (particles.positions(), particles.kinds(), particles.scalar(lv));
+            // Own rows only: a group is merged by the process that owns all its members (in a
+            // distributed run, a group across a cut waits until migration brings it together).
+            let own = particles.owns();
             (0..particles.len())
                 .filter(|&i| {
-                    kind[i] == ParticleKind::Fluid && level[i] >= 1.0 && self.coarsens(&x[i], level[i] as u8)
+                    own(i)
+                        && kind[i] == ParticleKind::Fluid
+                        && level[i] >= 1.0
+                        && self.coarsens(&x[i], level[i] as u8)
                 })
                 .collect()
         };
@@ -526,18 +564,23 @@ impl<const D: usize, K: Kernel<D>> Refiner<D> for Refinement<D, K> {
         Ok(ledger)
     }
 
-    fn apply(&mut self, particles: &mut ParticleSet<D>, step: u64) -> Result<Ledger, RefineError> {
-        if !step.is_multiple_of(self.params.every) {
-            return Ok(Ledger::default());
-        }
+    fn due(&self, step: u64) -> bool {
+        step.is_multiple_of(self.params.every)
+    }
+
+    fn pass(&mut self, particles: &mut ParticleSet<D>) -> Result<Ledger, RefineError> {
         let mut ledger = self.split_pass(particles)?;
         if self.params.merge {
             ledger += self.merge_pass(particles)?;
         }
-        if ledger.splits + ledger.merges > 0 {
+        Ok(ledger)
+    }
+
+    fn settle(&mut self, particles: &mut ParticleSet<D>, changed: bool) -> Result<(), RefineError> {
+        if changed {
             self.smooth_h(particles)?;
         }
-        Ok(ledger)
+        Ok(())
     }
 }
 
@@ -635,6 +678,26 @@ mod tests {
         assert!(p.ids()[1..].iter().all(|id| id.0 >= 2));
         assert!(p.scalar(tag)[1..].iter().all(|&t| t == 7.0));
         assert!(p.smoothing_lengths()[1..].iter().all(|&h| (h - 0.0075).abs() < 1e-15));
+    }
+
+    /// A pass splits only the particles of this process: a halo copy (another process's
+    /// particle, `HALO_COPY`) inside the region is left for its owner.
+    #[test]
+    fn a_pass_leaves_the_halo_copies_to_their_owner() {
+        let mut p = ParticleSet::<2>::new();
+        p.push(fluid(Vector::<2>::new(0.45, 0.5), Vector::<2>::zeros(), 0.1, 0.015));
+        p.push(fluid(Vector::<2>::new(0.55, 0.5), Vector::<2>::zeros(), 0.1, 0.015));
+        let halo = p.add_scalar_field(sph_core::HALO_FIELD).unwrap();
+        p.scalar_mut(halo)[1] = sph_core::HALO_COPY;
+        let copy = p.ids()[1];
+        let region = BoxRegion { min: Vector::<2>::new(0.4, 0.4), max: Vector::<2>::new(0.6, 0.6), level: 1 };
+        let mut r = scheme(Pattern::Square, region, false);
+        let ledger = r.initialise(&mut p).unwrap();
+        assert_eq!((ledger.splits, ledger.created, p.len()), (1, 4, 5));
+        let k = p.ids().iter().position(|&id| id == copy).expect("the copy is still there");
+        assert_eq!((p.positions()[k], p.scalar(halo)[k]), (Vector::<2>::new(0.55, 0.5), sph_core::HALO_COPY));
+        // Nor does a later pass split it.
+        assert_eq!(r.pass(&mut p).unwrap().splits, 0);
     }
 
     /// Four particles of level 1 merge where nothing else is near; with another particle

@@ -7,7 +7,7 @@ use crate::{format_vector, ForceModel, RightHandSide, SolverError};
 use rayon::prelude::*;
 use sph_boundary::open::{Exchange, NoOpenBoundaries, OpenBoundaries};
 use sph_boundary::Mirror;
-use sph_core::{ParticleKind, ParticleSet, Real, State, Vector};
+use sph_core::{ParticleId, ParticleKind, ParticleSet, Real, State, Vector};
 use sph_refine::{Ledger, NoRefinement, Refiner};
 
 /// Bounds that a healthy run stays inside.
@@ -137,6 +137,13 @@ pub struct Solver<const D: usize> {
     refine: Box<dyn Refiner<D>>,
     /// What refinement split and merged since the start (the initial refinement included).
     refined: Ledger,
+    /// The id counter as the last step's refinement pass began.
+    refine_first: ParticleId,
+    /// Whether the caller fits the fields after a refinement pass ([`Solver::fit_refinement`],
+    /// a distributed run: once the halo holds every rank's new particles), and whether a pass
+    /// waits for it.
+    refine_deferred: bool,
+    refine_pending: bool,
     /// Particle shifts capped since the start.
     capped_shifts: u64,
     reduction: Box<dyn TimeStepReduction>,
@@ -181,12 +188,15 @@ impl<const D: usize> Solver<D> {
                 return Err(SolverError::Config {
                     field: "symmetry",
                     value: "a plane".into(),
-                    allowed: "no refinement with a symmetry plane yet (a split would split an image)",
+                    allowed: "no refinement with a symmetry plane yet (not checked against the whole domain)",
                 });
             }
             m.initialise(&mut particles)?;
         }
         let s = Self {
+            refine_first: particles.next_id(),
+            refine_deferred: false,
+            refine_pending: false,
             particles,
             model,
             open,
@@ -222,7 +232,16 @@ impl<const D: usize> Solver<D> {
         self.steps += 1;
         self.last_dt = dt;
         self.exchanged += self.open.exchange(&mut self.particles, self.model.eos(), self.time, dt);
-        self.refined += self.refine.apply(&mut self.particles, self.steps)?;
+        self.refine_first = self.particles.next_id();
+        if self.refine.due(self.steps) {
+            let ledger = self.refine.pass(&mut self.particles)?;
+            self.refined += ledger;
+            if self.refine_deferred {
+                self.refine_pending = true;
+            } else {
+                self.refine.settle(&mut self.particles, ledger.splits + ledger.merges > 0)?;
+            }
+        }
         if let Some(m) = &mut self.symmetry {
             m.follow_removals(&mut self.particles);
         }
@@ -506,6 +525,28 @@ impl<const D: usize> Solver<D> {
     /// What refinement split and merged since the start, the initial refinement included.
     pub fn refined(&self) -> Ledger {
         self.refined
+    }
+
+    /// From now on a step's refinement pass splits and merges but leaves the fields (the
+    /// smoothing lengths) to [`Solver::fit_refinement`]: for a distributed run, whose ranks
+    /// fit h once every rank's new particles are in their neighbours' halos.
+    pub fn defer_refinement_fit(&mut self) {
+        self.refine_deferred = true;
+    }
+
+    /// After a step whose refinement pass was deferred: fits the fields if `changed` (a pass
+    /// changed the particles on any rank). Does nothing if no pass is waiting.
+    pub fn fit_refinement(&mut self, changed: bool) -> Result<(), SolverError> {
+        if std::mem::take(&mut self.refine_pending) {
+            self.refine.settle(&mut self.particles, changed)?;
+        }
+        Ok(())
+    }
+
+    /// The id counter as the last step's refinement pass began: the particles that pass
+    /// created have ids from it on, those the step's open boundaries created ids below it.
+    pub fn refinement_first_id(&self) -> ParticleId {
+        self.refine_first
     }
 
     /// Particle shifts capped at a tenth of the spacing since the start.

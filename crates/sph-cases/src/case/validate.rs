@@ -335,7 +335,7 @@ impl Geometry {
 
     /// A symmetry plane is a vertical face of the tank (gravity lies in it, so the image of
     /// the hydrostatic column is the column), not periodic, not behind an open boundary, and
-    /// not in a run that splits particles (a split would split an image).
+    /// not in a run that splits particles (the two have not been checked together).
     fn validate_symmetry(&self, case: &Case, field: &str) -> Result<(), CaseError> {
         let Some(face) = self.symmetry_plane else { return Ok(()) };
         let d = case.dimension;
@@ -379,7 +379,7 @@ impl Geometry {
             return Err(CaseError::invalid(
                 "refinement",
                 "Some(..)",
-                "left out in a case with a symmetry plane (a split would split a mirror image; not supported yet)",
+                "left out in a case with a symmetry plane (refinement with a plane is not checked against the whole domain yet)",
             ));
         }
         Ok(())

@@ -8,8 +8,10 @@ use crate::{CoreError, Result};
 impl<const D: usize> ParticleSet<D> {
     /// Appends the mirror images of the particles at `rows` across `plane`: every column
     /// copied, positions and point fields reflected as points, velocities and every other
-    /// vector field as vectors. Each image gets a new id (ids stay unique within a set, so a
-    /// checkpoint of it reads back). Returns the rows of the images, in the order of `rows`.
+    /// vector field as vectors. Each image gets its particle's id with the image bit set
+    /// ([`ParticleId::image`](super::ParticleId::image)), and the id counter is left alone; ids
+    /// stay unique within a set (a checkpoint of it reads back) as long as no row of `rows` is
+    /// an image and none is imaged twice. Returns the rows of the images, in the order of `rows`.
     pub fn append_reflected(&mut self, rows: &[usize], plane: &SymmetryPlane) -> std::ops::Range<usize> {
         let start = self.len();
         self.reserve(rows.len());
@@ -21,8 +23,8 @@ impl<const D: usize> ParticleSet<D> {
             self.pressure.push(self.pressure[i]);
             self.smoothing_length.push(self.smoothing_length[i]);
             self.kind.push(self.kind[i]);
-            self.id.push(super::ParticleId(self.next_id));
-            self.next_id += 1;
+            debug_assert!(!self.id[i].is_image(), "an image is not imaged again");
+            self.id.push(self.id[i].image());
             for (_, c) in &mut self.scalars {
                 c.push(c[i]);
             }
@@ -123,8 +125,10 @@ mod tests {
         assert_eq!(x[5], Vector::<3>::new(3.0, -1.0 - 3.1, 0.5));
         assert_eq!((s.masses()[5], s.densities()[5], s.pressures()[5]), (4.0, 1003.0, 30.0));
         assert_eq!(s.kinds()[5], ParticleKind::Boundary);
-        assert_eq!(s.ids()[4].0, 4);
-        assert_eq!(s.next_id().0, 6);
+        // Their particles' ids marked as images; the counter is left alone.
+        assert_eq!((s.ids()[4], s.ids()[5]), (s.ids()[1].image(), s.ids()[3].image()));
+        assert!(s.ids()[4].is_image() && !s.ids()[1].is_image());
+        assert_eq!(s.next_id().0, 4);
         let tag = s.scalar(s.scalar_field("tag").unwrap());
         assert_eq!(tag[5], 21.0);
         let normal = s.vector(s.vector_field("normal").unwrap());

@@ -9,14 +9,15 @@ use crate::{CoreError, Real, Result, Vector, HALO_FIELD};
 const HEADER_WORDS: usize = 2;
 
 impl<const D: usize> ParticleSet<D> {
-    /// Whether particle `i` is this process's own, not a halo copy (field [`HALO_FIELD`]);
-    /// every particle of a set without that field. The field is looked up once, here.
+    /// Whether particle `i` is this process's own, not a halo row (field [`HALO_FIELD`]: a
+    /// copy of another process's particle, or a mirror image); every particle of a set
+    /// without that field. The field is looked up once, here.
     pub fn owns(&self) -> impl Fn(usize) -> bool + Sync + '_ {
         let halo = self.scalar_field(HALO_FIELD).map(|h| self.scalar(h));
         move |i| halo.is_none_or(|h| h[i] == 0.0)
     }
 
-    /// The rows that are halo copies, as flags (`None` for a set without halo, i.e. every
+    /// The rows that are halo rows (copies and images), as flags (`None` for a set without halo, i.e. every
     /// run in one process): for code that changes the columns while it skips the halo.
     pub fn halo_rows(&self) -> Option<Vec<bool>> {
         self.scalar_field(HALO_FIELD).map(|h| self.scalar(h).iter().map(|&f| f != 0.0).collect())
@@ -114,7 +115,8 @@ impl<const D: usize> ParticleSet<D> {
             self.kind.push(kind);
             let id = r[2 * D + 5];
             self.id.push(ParticleId(id));
-            self.next_id = self.next_id.max(id + 1);
+            // An image's id (its particle's, marked) draws on no counter.
+            self.next_id = self.next_id.max((id & !ParticleId::IMAGE_BIT) + 1);
             let mut w = 2 * D + 6;
             for (_, c) in &mut self.scalars {
                 c.push(real(w));
