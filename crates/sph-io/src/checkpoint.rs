@@ -22,8 +22,11 @@ use std::path::{Path, PathBuf};
 
 /// The first 16 bytes of every checkpoint.
 pub const CHECKPOINT_MAGIC: &[u8; 16] = b"naval-sph ckpt\n\0";
-/// The format version this build writes and reads.
-pub const CHECKPOINT_VERSION: u32 = 1;
+/// The format version this build writes and reads. 2 since the halo field tells a symmetry
+/// plane's images (2) from a distributed run's copies (1) and an image's id is its
+/// particle's with the top bit set: a version-1 checkpoint with images marked 1 would resume
+/// with them taken for copies, so it is refused by its version.
+pub const CHECKPOINT_VERSION: u32 = 2;
 const HEADER: usize = 32;
 
 /// The bytes of a checkpoint holding `state`.
