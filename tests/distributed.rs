@@ -443,26 +443,47 @@ fn threads<T: Send>(ranks: usize, run: impl Fn(ThreadRank) -> T + Sync) -> Vec<T
 /// whose loads are summed. Resumed on another number of ranks, it is refused.
 #[test]
 fn a_distributed_run_resumes_from_its_checkpoints_as_if_never_stopped() {
-    let case = common::case_with(
+    let foil = common::case_with(
         "duncan_hydrofoil_2d.ron",
         &[("dp", "0.019818181818181818"), ("diagnostics_interval", "0.005")],
     );
+    resumes_as_if_never_stopped(&foil, "foil", Some("forces.csv"));
+}
+
+/// The same with a symmetry plane (the half dam break, whose images the settlement at the
+/// stop drops and the resumed run lays afresh) and with refinement (the refined cylinder,
+/// whose daughters' ids the ranks numbered in blocks): step 100 is a settlement (the balance
+/// is looked at every 100 steps), after which the plane's record no longer matches the set.
+#[test]
+fn a_distributed_run_with_a_plane_or_refinement_resumes_as_if_never_stopped() {
+    let ring =
+        "Some((pattern: Square, merge: false, every: 10, regions: [Band(body: 0, width: 0.1, level: 1)]))";
+    let refined =
+        common::case_with("cylinder_re20_2d.ron", &[("dp", "0.016666666666666666"), ("refinement", ring)]);
+    resumes_as_if_never_stopped(&half_dam_break("Dynamic"), "plane", None);
+    resumes_as_if_never_stopped(&refined, "refined", Some("forces.csv"));
+}
+
+/// `case` on two thread ranks, stopped at step 100 (a checkpoint per rank, as SIGTERM gives)
+/// and resumed, against the run without the stop: the same last snapshot bit for bit, the
+/// same `diagnostics.csv` and `series` (if given); resumed on three ranks, it is refused.
+fn resumes_as_if_never_stopped(case: &sph_cases::case::Case, name: &str, series: Option<&str>) {
     let cases = common::root().join("cases");
-    let run = |name: &str, stop: Option<u64>| {
+    let run = |tag: &str, stop: Option<u64>| {
         let opts = sph_cases::run::RunOptions {
             max_steps: Some(STEPS as u64),
             interrupt_at_step: stop,
             write_vtk: true,
-            ..common::options(name)
+            ..common::options(&format!("resume-{name}-{tag}"))
         };
-        let results = threads(2, |comm| sph_cases::distributed::run::<2, _>(&case, &cases, &opts, comm));
+        let results = threads(2, |comm| sph_cases::distributed::run::<2, _>(case, &cases, &opts, comm));
         (opts.out_dir, results)
     };
-    let (whole, results) = run("resume-whole", None);
-    assert!(results.iter().all(|r| r.is_ok()), "the run without a stop");
-    let (cut, results) = run("resume-cut", Some(100));
+    let (whole, results) = run("whole", None);
+    assert!(results.iter().all(|r| r.is_ok()), "{name}: the run without a stop: {results:?}");
+    let (cut, results) = run("cut", Some(100));
     for r in &results {
-        assert!(matches!(r, Err(sph_cases::CaseError::Interrupted { step: 100, .. })), "{r:?}");
+        assert!(matches!(r, Err(sph_cases::CaseError::Interrupted { step: 100, .. })), "{name}: {r:?}");
     }
     let resume = |ranks: usize| {
         let ropts = sph_cases::run::ResumeOptions::default();
@@ -474,17 +495,17 @@ fn a_distributed_run_resumes_from_its_checkpoints_as_if_never_stopped() {
     }
     let resumed = resume(2);
     for r in &resumed {
-        assert_eq!(r.as_ref().expect("the resumed run").steps, STEPS as u64);
+        assert_eq!(r.as_ref().expect("the resumed run").steps, STEPS as u64, "{name}");
     }
     let (a, b) = (common::last_snapshot(&whole, 2), common::last_snapshot(&cut, 2));
-    assert_eq!(a.len(), b.len(), "particles");
+    assert_eq!(a.len(), b.len(), "{name}: particles");
     for (id, row) in &a {
-        let other = b.get(id).unwrap_or_else(|| panic!("id {id} in the resumed run"));
-        assert!(row == other, "id {id}: {row:?} against {other:?}");
+        let other = b.get(id).unwrap_or_else(|| panic!("{name}: id {id} in the resumed run"));
+        assert!(row == other, "{name}: id {id}: {row:?} against {other:?}");
     }
-    for file in ["forces.csv", "diagnostics.csv"] {
+    for file in series.into_iter().chain(["diagnostics.csv"]) {
         let (x, y) = (std::fs::read_to_string(whole.join(file)), std::fs::read_to_string(cut.join(file)));
-        assert_eq!(x.unwrap(), y.unwrap(), "{file}");
+        assert_eq!(x.unwrap(), y.unwrap(), "{name}: {file}");
     }
 }
 

@@ -203,6 +203,16 @@ impl<const D: usize> Mirror<D> {
         let halo = particles
             .scalar_field(HALO_FIELD)
             .ok_or_else(|| problem("images", "has no halo field".into()))?;
+        let books = s.counts_n(&format!("{prefix}.books"), 3).map_err(|e| problem("books", e.to_string()))?;
+        (self.generation, self.layings, self.returned) = (books[0], books[1], books[2]);
+        self.halo = Some(halo);
+        if self.generation != particles.generation() {
+            // The set changed after the images were last laid or followed (a distributed
+            // run's settlement, which drops them, or a reorder in the checkpoint's step): the
+            // next update lays them afresh from the set, so their old rows need not fit it.
+            (self.sources, self.images, self.reference) = (Vec::new(), Vec::new(), Vec::new());
+            return Ok(());
+        }
         let n = particles.len();
         let rows = |key: &str| -> Result<Vec<usize>, BoundaryError> {
             let r = s.counts(&format!("{prefix}.{key}")).map_err(|e| problem(key, e.to_string()))?;
@@ -221,9 +231,7 @@ impl<const D: usize> Mirror<D> {
         self.reference = s
             .vectors::<D>(&format!("{prefix}.reference"), Some(n))
             .map_err(|e| problem("reference", e.to_string()))?;
-        let books = s.counts_n(&format!("{prefix}.books"), 3).map_err(|e| problem("books", e.to_string()))?;
-        (self.generation, self.layings, self.returned) = (books[0], books[1], books[2]);
-        (self.sources, self.images, self.halo) = (sources, images, Some(halo));
+        (self.sources, self.images) = (sources, images);
         Ok(())
     }
 
@@ -381,6 +389,7 @@ mod tests {
         m.initialise(&mut p).unwrap();
         let mut s = State::new();
         m.save_state("mirror", &mut s);
+        let at_save = p.clone();
         let mut q = p.clone();
         let mut n = Mirror::<2>::new(plane(), 0.22, 0.1).unwrap();
         n.restore_state("mirror", &q, &s).unwrap();
@@ -393,9 +402,37 @@ mod tests {
         assert_eq!(p.positions(), q.positions());
         assert_eq!(p.ids(), q.ids());
         assert_eq!(p.next_id(), q.next_id());
-        // A checkpoint of another set is refused.
-        let short = block();
-        assert!(Mirror::<2>::new(plane(), 0.22, 0.1).unwrap().restore_state("mirror", &short, &s).is_err());
+        // A record that names a row past the set it was saved with is refused.
+        let mut bad = s.clone();
+        bad.put_counts("mirror.sources", &[1000]);
+        let e = Mirror::<2>::new(plane(), 0.22, 0.1).unwrap().restore_state("mirror", &at_save, &bad);
+        assert!(e.is_err(), "{e:?}");
+    }
+
+    /// A checkpoint taken after the set changed since the images were laid (a distributed
+    /// run's settlement drops the images; a reorder moves the rows) restores without their
+    /// stale rows, and the next update lays them afresh as the mirror that went on does.
+    #[test]
+    fn a_mirror_saved_after_the_set_changed_resumes_by_laying_afresh() {
+        let mut p = block();
+        let mut m = Mirror::<2>::new(plane(), 0.22, 0.1).unwrap();
+        m.initialise(&mut p).unwrap();
+        let halo = p.scalar_field(HALO_FIELD).unwrap();
+        let images: Vec<bool> = p.scalar(halo).iter().map(|&f| f == HALO_IMAGE).collect();
+        p.remove_where(|i| images[i] || i == 1);
+        let mut s = State::new();
+        m.save_state("mirror", &mut s);
+        let q0 = p.clone();
+        let mut n = Mirror::<2>::new(plane(), 0.22, 0.1).unwrap();
+        n.restore_state("mirror", &q0, &s).expect("a record older than the set restores");
+        assert_eq!(n.image_count(), 0);
+        let mut q = q0;
+        m.update(&mut p).unwrap();
+        n.update(&mut q).unwrap();
+        assert_eq!((m.image_count(), n.image_count()), (17, 17));
+        assert_eq!(p.positions(), q.positions());
+        assert_eq!(p.ids(), q.ids());
+        assert_images(&q, 0.32);
     }
 
     #[test]

@@ -234,9 +234,11 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         let first_new = self.solver.particles().next_id();
         let dt = self.solver.step();
         let refine_first = self.solver.refinement_first_id();
+        // The ids this rank's refinement drew in the step (its counter past `refine_first`):
+        // what it created, and any it created and removed again.
         let refined_here = if dt.is_ok() {
             self.keep_own_new(first_new, refine_first);
-            self.created_by_refinement(refine_first)
+            self.solver.particles().next_id().0 - refine_first.0
         } else {
             0
         };
@@ -253,10 +255,10 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
             (Err(e), _) => return Err(e.into()),
             (Ok(_), true) => return Err(ParallelError::PeerFailed { step: self.solver.steps() }),
         };
-        let created: Vec<u64> = all.iter().map(|v| v[2] as u64).collect();
-        let refined = created.iter().any(|&n| n > 0);
+        let drawn: Vec<u64> = all.iter().map(|v| v[2] as u64).collect();
+        let refined = drawn.iter().any(|&n| n > 0);
         if refined {
-            self.number_refined(refine_first, &created)?;
+            self.number_refined(refine_first, &drawn);
         }
         let every = self.options.rebalance_every;
         let rebalance_due = every > 0 && self.solver.steps().is_multiple_of(every);
@@ -276,9 +278,19 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         // A refinement pass changed the particles somewhere (and so the set, so the above
         // settled): every rank fits h now that its halo holds every rank's new particles, as
         // one process fits it after its pass, and sends its own rows' new h to the copies.
-        self.solver.fit_refinement(refined)?;
         if refined {
+            // The fit can fail on one rank alone (its cell list): every rank learns of it
+            // before the exchange that follows, so none waits there for it.
+            let fit = self.solver.fit_refinement(true);
+            let everyone = self.comm().min(if fit.is_ok() { 1.0 } else { 0.0 }) >= 1.0;
+            match (fit, everyone) {
+                (Err(e), _) => return Err(e.into()),
+                (Ok(()), false) => return Err(ParallelError::PeerFailed { step: self.solver.steps() }),
+                (Ok(()), true) => {}
+            }
             self.refresh_in_place();
+        } else {
+            self.solver.fit_refinement(false)?;
         }
         Ok(dt)
     }
@@ -315,27 +327,20 @@ impl<const D: usize, C: Communicator + 'static> Distributed<D, C> {
         }
     }
 
-    /// The particles this rank's refinement created in the last step (own rows with ids
-    /// from `refine_first` on).
-    fn created_by_refinement(&self, refine_first: sph_core::ParticleId) -> usize {
-        let p = self.solver.particles();
-        p.ids().iter().filter(|id| !id.is_image() && id.0 >= refine_first.0).count()
-    }
-
-    /// Every rank's refinement numbered what it created from the same `refine_first`; the
-    /// ranks take consecutive blocks in rank order instead (`created`: each rank's count), and
-    /// every counter moves past the last block, so ids stay unique over the run and the
-    /// counters in step for the inlets.
-    fn number_refined(
-        &mut self,
-        refine_first: sph_core::ParticleId,
-        created: &[u64],
-    ) -> Result<(), ParallelError> {
-        let before: u64 = created[..self.rank].iter().sum();
-        let total: u64 = created.iter().sum();
+    /// Every rank's refinement drew its ids from the same `refine_first` (`drawn`: how many
+    /// each drew); the ranks take consecutive blocks in rank order instead, and every counter
+    /// moves past the last block, so ids stay unique over the run and the counters in step
+    /// for the inlets. Each rank's ids from `refine_first` on lie below its own count, so the
+    /// shift always fits: a failure is a bug, and it stops the job (a rank that returned here
+    /// alone would leave the others waiting).
+    fn number_refined(&mut self, refine_first: sph_core::ParticleId, drawn: &[u64]) {
+        let before: u64 = drawn[..self.rank].iter().sum();
+        let total: u64 = drawn.iter().sum();
         let next = sph_core::ParticleId(refine_first.0 + total);
-        self.solver.particles_mut().shift_ids_from(refine_first, before, next)?;
-        Ok(())
+        self.solver
+            .particles_mut()
+            .shift_ids_from(refine_first, before, next)
+            .expect("a rank's new ids shift into its block");
     }
 
     /// The particles this rank created and left to the rank whose slab they lie in (so the
