@@ -527,3 +527,16 @@ fn the_stability_check_finds_each_fault_and_the_lowest_particle_at_fault() {
         assert_names(&err, &[what, &format!("particle id {id}")]);
     }
 }
+
+/// `geometry.solid_walls` is for the curved 3D bodies: refused in 2D (an outline's layers
+/// always conform), and a layout it does not know is named.
+#[test]
+fn solid_walls_is_checked() {
+    let t = base().replacen("tank_min:", "solid_walls: Some(Conforming),\n        tank_min:", 1);
+    assert_names(&refused(&t), &["geometry.solid_walls", "Some(Conforming)", "2D"]);
+    let text = std::fs::read_to_string(common::root().join("cases/sphere_re20_3d.ron")).unwrap();
+    let t = text.replacen("tank_min:", "solid_walls: Some(Conforming),\n        tank_min:", 1);
+    Case::from_ron(&t).unwrap();
+    let t = text.replacen("tank_min:", "solid_walls: Some(Conformal),\n        tank_min:", 1);
+    assert_names(&refused(&t), &["Conformal", "Conforming"]);
+}

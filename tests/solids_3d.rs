@@ -50,22 +50,30 @@ fn still_water_in_3d_is_hydrostatic_and_at_rest() {
 }
 
 /// A sphere R = 0.04 m (R/dp = 4) at rest with its centre 0.07 m deep in a still tank
-/// 0.16 m x 0.16 m, water 0.14 m deep. The fluid keeps every lattice point outside the sphere,
-/// and the body the fluid sees is the volume of the lattice cells it gave up, V_l = (points
-/// removed) dp^3; Archimedes: the load is rho0 g V_l upwards. The bound, 2%, is the weak
-/// compressibility (the density at the sphere is up to 1% above rho0 at c0 = 10 sqrt(gH))
-/// and the boundary's offset, a small fraction of dp over the surface (0.1 dp would be 7% at
-/// R/dp = 4). V_l itself is within 6% of 4/3 pi R^3: the lattice count of a ball of radius
-/// 4 dp ranges over -5.3% .. +5.9% with the centre's offset. The loads are averaged over
-/// 0.3-0.5 s; the horizontal load and the viscous part must vanish (within 1% of the load).
+/// 0.16 m x 0.16 m, water 0.14 m deep. With the lattice walls the fluid keeps every lattice
+/// point outside the sphere, and the body the fluid sees is the volume of the lattice cells it
+/// gave up, V_l = (points removed) dp^3; with conforming layers (`solid_walls: Conforming`) it
+/// is the sphere itself, 4/3 pi R^3. Archimedes: the load is rho0 g V upwards. The bound, 2%,
+/// is the weak compressibility (the density at the sphere is up to 1% above rho0 at
+/// c0 = 10 sqrt(gH)) and the boundary's offset, a small fraction of dp over the surface (0.1 dp
+/// would be 7% at R/dp = 4). V_l itself is within 6% of 4/3 pi R^3: the lattice count of a
+/// ball of radius 4 dp ranges over -5.3% .. +5.9% with the centre's offset. The loads are
+/// averaged over 0.3-0.5 s; the horizontal load and the viscous part must vanish (within 1% of
+/// the load).
 ///
 /// Returns the gap ratio G around the sphere at the end (0.5 s), `sph_analysis::gaps3d`.
-fn sphere_buoyancy(boundary: &str) -> f64 {
+fn sphere_buoyancy(boundary: &str, centre: [f64; 3], conforming: bool) -> f64 {
+    let walls = if conforming { "Some(Conforming)" } else { "None" };
     let case = common::case_edited(
         "still_water_3d.ron",
         &[
-            ("tank_max: [0.1, 0.1, 0.1],",
-            "tank_max: [0.16, 0.16, 0.16],\n        bodies: [Sphere(centre: [0.08, 0.08, 0.07], radius: 0.04)],"),
+            (
+                "tank_max: [0.1, 0.1, 0.1],",
+                &format!(
+                    "tank_max: [0.16, 0.16, 0.16],\n        solid_walls: {walls},\n        \
+                 bodies: [Sphere(centre: {centre:?}, radius: 0.04)],"
+                ),
+            ),
             ("max: [0.1, 0.1, 0.06]", "max: [0.16, 0.16, 0.14]"),
             ("TimesGravitySpeed(10.0, 0.06)", "TimesGravitySpeed(10.0, 0.14)"),
             ("end_time: 0.2,", "end_time: 0.5,"),
@@ -76,11 +84,14 @@ fn sphere_buoyancy(boundary: &str) -> f64 {
     let (mut solver, info) = sph_cases::build::solver::<3>(&case).unwrap();
     let dp = case.dp;
     let removed = 16 * 16 * 14 - info.fluid;
-    let (volume, sphere) = (removed as f64 * dp.powi(3), 4.0 / 3.0 * std::f64::consts::PI * 0.04f64.powi(3));
-    assert!(
-        (volume / sphere - 1.0).abs() < 0.06,
-        "lattice volume {volume} m^3 against the sphere's {sphere}"
-    );
+    let (lattice, sphere) = (removed as f64 * dp.powi(3), 4.0 / 3.0 * std::f64::consts::PI * 0.04f64.powi(3));
+    if !conforming {
+        assert!(
+            (lattice / sphere - 1.0).abs() < 0.06,
+            "lattice volume {lattice} m^3 against the sphere's {sphere}"
+        );
+    }
+    let volume = if conforming { sphere } else { lattice };
     let start =
         sph_cases::artefact::measure_bodies_3d(&case, &solver.own_particles()).unwrap().surfaces[0].gap_ratio;
     let (mut impulse, mut parts, mut span) = ([0.0; 3], [0.0; 2], 0.0);
@@ -101,8 +112,9 @@ fn sphere_buoyancy(boundary: &str) -> f64 {
     let (pressure, viscous) = (parts[0] / span, parts[1] / span);
     let archimedes = case.rho0 * case.gravity_magnitude() * volume;
     eprintln!(
-        "{boundary}: F = ({:.4}, {:.4}, {:.4}) N; rho0 g V_l = {archimedes:.4} N (error {:+.2}%), \
+        "{boundary} ({walls}, centre {centre:?}, {} wall particles): F = ({:.4}, {:.4}, {:.4}) N; rho0 g V = {archimedes:.4} N (error {:+.2}%), \
          rho0 g 4/3 pi R^3 = {:.4} N; pressure part {pressure:.4} N, viscous part {viscous:.2e} N",
+        info.boundary,
         f[0],
         f[1],
         f[2],
@@ -132,7 +144,7 @@ fn sphere_buoyancy(boundary: &str) -> f64 {
 /// lattice's own G = -0.077 to 0.5 s (docs/boundaries.md): no flow opens a gap here.
 #[test]
 fn a_submerged_sphere_feels_archimedes_buoyancy_with_mdbc() {
-    let g = sphere_buoyancy("Mdbc");
+    let g = sphere_buoyancy("Mdbc", [0.08, 0.08, 0.07], false);
     assert!(g.abs() < 0.3, "mDBC gap ratio {g}");
 }
 
@@ -142,9 +154,30 @@ fn a_submerged_sphere_feels_archimedes_buoyancy_with_mdbc() {
 #[ignore]
 fn a_submerged_sphere_feels_archimedes_buoyancy_with_dynamic_and_adami_walls() {
     for boundary in ["Dynamic", "Adami"] {
-        let g = sphere_buoyancy(boundary);
+        let g = sphere_buoyancy(boundary, [0.08, 0.08, 0.07], false);
         assert!(g.abs() < 0.3, "{boundary} gap ratio {g}");
     }
+}
+
+/// With conforming layers the sphere is the body the fluid sees wherever it sits against the
+/// fluid's lattice: its centre on a cell corner and on a lattice node (where the lattice walls'
+/// volume differs by -5.3% .. +5.9%), mDBC, the load is Archimedes' for 4/3 pi R^3 within the
+/// 2% above, and the gap stays below 0.3 h.
+#[test]
+fn a_sphere_with_conforming_walls_feels_the_true_spheres_buoyancy_wherever_it_sits() {
+    for centre in [[0.08, 0.08, 0.07], [0.085, 0.085, 0.075]] {
+        let g = sphere_buoyancy("Mdbc", centre, true);
+        assert!(g.abs() < 0.3, "mDBC gap ratio {g} with conforming walls, centre {centre:?}");
+    }
+}
+
+/// The lattice walls with the centre on a node, for the record beside the conforming ones
+/// (docs/validation.md): the load follows the lattice's volume V_l there too.
+#[test]
+#[ignore]
+fn a_sphere_on_a_lattice_node_feels_the_lattice_volumes_buoyancy() {
+    let g = sphere_buoyancy("Mdbc", [0.085, 0.085, 0.075], false);
+    assert!(g.abs() < 0.3, "mDBC gap ratio {g}");
 }
 
 /// A half Wigley hull (L = 0.3 m, its centre plane on the tank's side wall y = 0) laid out at

@@ -12,13 +12,15 @@
 //! - [`Shape3`]: a closed 3D body, implemented by [`Sphere`], [`Cuboid`] and the analytic
 //!   [`Wigley`] hull, and by [`MeshSolid`], a closed triangle mesh (an STL hull; distance and
 //!   inside test by `parry3d-f64`); [`solid_particles`]: its wall layers on the fluid's
-//!   lattice, with mirror vectors.
+//!   lattice, with mirror vectors, or [`conforming_solid_particles`]: layers at depths
+//!   (k + 1/2) dp that conform to its surface, as the 2D bodies have.
 //!
 //! All lengths are in metres, angles in degrees where the name says so.
 #![deny(missing_docs)]
 
 mod body_layers;
 mod circle;
+mod conforming;
 pub mod lattice;
 mod mesh;
 mod naca4;
@@ -29,6 +31,7 @@ mod wigley;
 
 pub use body_layers::{body_particle_estimate, body_particles};
 pub use circle::Circle;
+pub use conforming::{conforming_solid_particles, DomainFace};
 pub use lattice::{box_body, box_points, fill_box, tank_wall_count, tank_walls};
 pub use mesh::MeshSolid;
 pub use naca4::Naca4;

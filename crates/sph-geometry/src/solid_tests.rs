@@ -249,3 +249,113 @@ fn the_wigley_wetted_surface_matches_its_triangulation_and_the_thin_hull_expansi
         thin.wetted_surface()
     );
 }
+
+/// Conforming layers of a sphere R = 5 dp, 3 layers: every particle at depth (k + 1/2) dp
+/// exactly (to round-off), with its mirror along the outward radius and |m| = 2 x depth; each
+/// layer holds its sphere's area over dp^2 within 3% (the bisection aims at 1%, the area comes
+/// from a lattice count within 2%), so that each particle stands for dp^3 of the shell; no two
+/// particles of a layer closer than 0.6 dp; and every point of a layer's sphere within 1.2 dp of
+/// a particle of that layer (the adsorption leaves no hole wider than r + dp/3). The layout does
+/// not depend on where the centre sits against any lattice: moved by an arbitrary fraction of
+/// dp, the counts stay within 3%.
+#[test]
+fn a_sphere_gets_conforming_layers_at_exact_depths() {
+    let (dp, layers, r) = (0.01, 3, 0.05);
+    let pi = std::f64::consts::PI;
+    for c in [Vector::<3>::new(0.5, 0.5, 0.5), Vector::<3>::new(0.5037, 0.4981, 0.5052)] {
+        let s = Sphere::new(c, r).unwrap();
+        let walls = conforming_solid_particles(&s, dp, layers, &[]);
+        let mut by_layer: Vec<Vec<Vector<3>>> = vec![Vec::new(); layers];
+        for (x, m) in &walls {
+            let depth = r - (x - c).norm();
+            let k = (depth / dp - 0.5).round();
+            assert!((0.0..layers as Real).contains(&k), "particle at depth {depth}");
+            assert!((depth - (k + 0.5) * dp).abs() < 1e-12, "depth {depth} is not (k + 1/2) dp");
+            assert!((m.norm() - 2.0 * depth).abs() < 1e-12);
+            assert!((m.normalize() - (x - c).normalize()).norm() < 1e-9, "mirror not radial");
+            by_layer[k as usize].push(*x);
+        }
+        for (k, layer) in by_layer.iter().enumerate() {
+            let radius = r - (k as Real + 0.5) * dp;
+            let expected = 4.0 * pi * radius * radius / (dp * dp);
+            let n = layer.len() as Real;
+            let nn: Vec<Real> = layer
+                .iter()
+                .map(|a| {
+                    layer.iter().filter(|b| *b != a).map(|b| (a - b).norm()).fold(Real::INFINITY, Real::min)
+                })
+                .collect();
+            eprintln!(
+                "layer {k}: {n} particles against {expected:.1}; nearest neighbour {:.3} .. {:.3} dp, mean {:.3} dp",
+                nn.iter().copied().fold(Real::INFINITY, Real::min) / dp,
+                nn.iter().copied().fold(0.0, Real::max) / dp,
+                nn.iter().sum::<Real>() / n / dp
+            );
+            assert!((n / expected - 1.0).abs() < 0.03, "layer {k}: {n} particles against {expected:.1}");
+            for (i, a) in layer.iter().enumerate() {
+                for b in &layer[i + 1..] {
+                    assert!(
+                        (a - b).norm() >= 0.6 * dp,
+                        "layer {k}: two particles {} m apart",
+                        (a - b).norm()
+                    );
+                }
+            }
+            for d in sphere_directions(300) {
+                let p = c + d * radius;
+                let near = layer.iter().map(|x| (x - p).norm()).fold(Real::INFINITY, Real::min);
+                assert!(
+                    near < 1.2 * dp,
+                    "layer {k}: a point of its sphere {near} m from the nearest particle"
+                );
+            }
+        }
+    }
+}
+
+/// A sphere cut by a symmetry plane (the plane y = 0.5 through its centre, the domain above):
+/// no particle below the plane or within r/2 >= 0.3 dp of it, so that a particle and any image
+/// across the plane are at least 0.6 dp apart, and the half sphere holds half the particles of
+/// the whole within 5% (the strip of width r/2 along the cut is left empty).
+#[test]
+fn conforming_layers_stay_on_the_domain_side_of_a_face() {
+    let (dp, layers, r) = (0.01, 2, 0.05);
+    let c = Vector::<3>::new(0.5, 0.5, 0.5);
+    let s = Sphere::new(c, r).unwrap();
+    let face = DomainFace { axis: 1, at: 0.5, side: 1.0 };
+    let half = conforming_solid_particles(&s, dp, layers, &[face]);
+    let whole = conforming_solid_particles(&s, dp, layers, &[]);
+    for (x, _) in &half {
+        assert!(x.y - 0.5 >= 0.3 * dp, "a particle {} m from the plane", x.y - 0.5);
+    }
+    for (a, _) in &half {
+        for (b, _) in &half {
+            let image = Vector::<3>::new(b.x, 1.0 - b.y, b.z);
+            assert!((a - image).norm() >= 0.6 * dp);
+        }
+    }
+    let ratio = half.len() as Real / whole.len() as Real;
+    assert!((ratio - 0.5).abs() < 0.05 * 0.5, "{} of {} particles on the half", half.len(), whole.len());
+}
+
+/// The Wigley hull's conforming layers: every particle at its layer's depth within dp/4 of the
+/// analytic distance (the candidates' check; folds near the stem are dropped), inside the hull,
+/// and the layers' particles hold the hull's shell volume within 10%: the hull's shell of two
+/// layers, counted on a lattice of dp/4 (a thin hull, 2.5 dp half-beam, whose layers fold near
+/// the ends).
+#[test]
+fn the_wigley_hull_gets_conforming_layers() {
+    let hull = wigley();
+    let dp = 0.05;
+    let walls = conforming_solid_particles(&hull, dp, 2, &[]);
+    for (x, m) in &walls {
+        let sd = hull.signed_distance(x);
+        let k = (-sd / dp - 0.5).round();
+        assert!((0.0..2.0).contains(&k) && (sd + (k + 0.5) * dp).abs() <= 0.25 * dp + 1e-12, "depth {}", -sd);
+        assert!((m.norm() + 2.0 * sd).abs() < 1e-9);
+    }
+    let fine = Wigley::new(2.5, 0.25, 0.15625, 0.1, Vector::<3>::new(3.0, 0.0, 0.6)).unwrap();
+    let shell = solid_particles(&fine, &Vector::<3>::zeros(), dp / 4.0, 8).len() as Real * (dp / 4.0).powi(3);
+    let volume = walls.len() as Real * dp.powi(3);
+    assert!((volume / shell - 1.0).abs() < 0.1, "layers hold {volume} m^3 against the shell's {shell}");
+}

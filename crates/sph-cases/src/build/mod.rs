@@ -3,6 +3,7 @@
 //! [`size`] counts the particles first and refuses a case the machine cannot hold.
 
 pub mod refine;
+mod shell;
 pub mod size;
 
 use crate::case::{to_vector, WallSlipName};
@@ -21,7 +22,10 @@ use sph_boundary::{
     WALL_NORMAL,
 };
 use sph_core::{EquationOfState, LinearEos, NewParticle, ParticleKind, ParticleSet, Real, Tait, Vector};
-use sph_geometry::{body_particles, box_body, fill_box, solid_particles, tank_walls, Shape2, Shape3};
+use sph_geometry::{
+    body_particles, box_body, conforming_solid_particles, fill_box, solid_particles, tank_walls, DomainFace,
+    Shape2, Shape3,
+};
 use sph_kernels::{CubicSpline, Kernel, QuinticSpline, WendlandC2};
 use sph_solver::diffusion::{
     DensityDiffusion, Fourtakas2019, HydrostaticReference, MolteniColagrossi2009, NoDiffusion,
@@ -133,6 +137,7 @@ pub fn particles<const D: usize>(
             });
         }
     }
+    shell::match_shell_masses(case, &solids, &mut set);
     let (tmin, tmax) = (to_vector::<D>(&geo.tank_min), to_vector::<D>(&geo.tank_max));
     let reach = layers as Real * dp;
     let hydrostatic = |x: &Vector<D>| {
@@ -219,7 +224,7 @@ fn in_a_body<const D: usize>(
     });
     let x3 = Vector::<3>::from_fn(|k, _| x[k]);
     solids.iter().any(|s| {
-        let clearance = if on_lattice && s.spacing == dp { 0.0 } else { 0.5 * dp };
+        let clearance = if (on_lattice && s.spacing == dp) || s.conforming { 0.0 } else { 0.5 * dp };
         s.shape.signed_distance(&x3) < clearance
     })
 }
@@ -230,6 +235,8 @@ struct Solid {
     body: usize,
     shape: Box<dyn Shape3>,
     spacing: Real,
+    /// Whether its walls are conforming layers (`geometry.solid_walls`) rather than lattice points.
+    conforming: bool,
 }
 
 /// The curved 3D bodies of a case (Sphere, Wigley, Stl) with their index in `geometry.bodies`
@@ -242,16 +249,18 @@ fn curved_solids(case: &Case) -> Result<Vec<Solid>, CaseError> {
             let shape = body.solid().map_err(|e| {
                 CaseError::invalid(format!("geometry.bodies[{b}]"), body.kind_name(), e.to_string())
             })?;
-            out.push(Solid { body: b, shape, spacing: spacings[b] });
+            let conforming = case.geometry.solid_walls == Some(crate::case::SolidWalls::Conforming);
+            out.push(Solid { body: b, shape, spacing: spacings[b], conforming });
         }
     }
     Ok(out)
 }
 
 /// The wall particles of the curved 3D bodies ([`solid_particles`] on the tank's lattice at
-/// the body's spacing), as [`body_walls`] gives them. Points behind a tank wall are left to
-/// that wall: a half hull whose centre plane is the tank's side wall keeps the half in the
-/// water.
+/// the body's spacing, or [`conforming_solid_particles`]), as [`body_walls`] gives them.
+/// Points behind a tank wall are left to that wall: a half hull whose centre plane is the
+/// tank's side wall keeps the half in the water. Conforming layers also keep half their
+/// exclusion distance from every face of a non-periodic axis (a wall or the symmetry plane).
 fn solid_walls<const D: usize>(
     case: &Case,
     solids: &[Solid],
@@ -263,10 +272,23 @@ fn solid_walls<const D: usize>(
     let (lo, hi) = (to_vector::<3>(&geo.tank_min), to_vector::<3>(&geo.tank_max));
     let open_top = !geo.closed_top;
     let inside = |x: &Vector<3>| (0..3).all(|k| x[k] > lo[k] && (x[k] < hi[k] || (k == 2 && open_top)));
+    let mut faces = Vec::new();
+    for k in (0..3).filter(|&k| !case.is_periodic(k)) {
+        faces.push(DomainFace { axis: k, at: lo[k], side: 1.0 });
+        if k < 2 || !open_top {
+            faces.push(DomainFace { axis: k, at: hi[k], side: -1.0 });
+        }
+    }
     let mut walls = Vec::new();
     for solid in solids {
         let s = solid.spacing;
-        for (x, m) in solid_particles(&*solid.shape, &lo, s, refine::body_wall_layers(case, s)) {
+        let layers = refine::body_wall_layers(case, s);
+        let particles = if solid.conforming {
+            conforming_solid_particles(&*solid.shape, s, layers, &faces)
+        } else {
+            solid_particles(&*solid.shape, &lo, s, layers)
+        };
+        for (x, m) in particles {
             if inside(&x) {
                 walls.push((
                     Vector::<D>::from_fn(|k, _| x[k]),

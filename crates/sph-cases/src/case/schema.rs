@@ -402,6 +402,24 @@ pub struct Geometry {
     /// for y = tank_min[1].
     #[serde(default)]
     pub symmetry_plane: Option<TankFace>,
+    /// How the walls of the curved 3D bodies (Sphere, Wigley, Stl) are laid out (3D only;
+    /// default `Lattice`). 2D outlines and boxes always have conforming layers.
+    #[serde(default)]
+    pub solid_walls: Option<SolidWalls>,
+}
+
+/// The wall layout of a curved 3D body.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
+pub enum SolidWalls {
+    /// The points of the fluid's lattice inside the body within the wall layers, each with the
+    /// mirror vector to the true surface (`sph_geometry::solid_particles`); the fluid keeps
+    /// every lattice point outside. The body the flow sees holds the lattice's volume, which
+    /// depends on where the body sits in the lattice cell.
+    Lattice,
+    /// Layers at depths (k + 1/2) dp that follow the surface, about one particle per dp^2
+    /// (`sph_geometry::conforming_solid_particles`), as the 2D bodies have; the fluid keeps
+    /// the lattice points at least dp/2 outside. The body the flow sees is the true one.
+    Conforming,
 }
 
 /// One face of the tank: the plane `x[axis] = tank_min[axis]` (`Low`) or `tank_max[axis]`

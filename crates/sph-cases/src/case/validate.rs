@@ -287,6 +287,14 @@ impl Validate for Geometry {
             block.validate(case, &format!("{field}.fluid[{b}]"))?;
         }
         self.validate_symmetry(case, field)?;
+        if let (Some(walls), 2) = (self.solid_walls, d) {
+            return Err(CaseError::invalid(
+                format!("{field}.solid_walls"),
+                format!("Some({walls:?})"),
+                "None in 2D: a 2D outline always has layers that conform to it (the field is \
+                 for the curved 3D bodies)",
+            ));
+        }
         self.validate_no_overlap(case, field)
     }
 }
