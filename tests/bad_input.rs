@@ -535,8 +535,8 @@ fn solid_walls_is_checked() {
     let t = base().replacen("tank_min:", "solid_walls: Some(Conforming),\n        tank_min:", 1);
     assert_names(&refused(&t), &["geometry.solid_walls", "Some(Conforming)", "2D"]);
     let text = std::fs::read_to_string(common::root().join("cases/sphere_re20_3d.ron")).unwrap();
-    let t = text.replacen("tank_min:", "solid_walls: Some(Conforming),\n        tank_min:", 1);
-    Case::from_ron(&t).unwrap();
-    let t = text.replacen("tank_min:", "solid_walls: Some(Conformal),\n        tank_min:", 1);
+    assert!(text.contains("solid_walls: Some(Conforming),"));
+    Case::from_ron(&text).unwrap();
+    let t = text.replace("solid_walls: Some(Conforming),", "solid_walls: Some(Conformal),");
     assert_names(&refused(&t), &["Conformal", "Conforming"]);
 }

@@ -158,7 +158,9 @@ fn cylinder_at_re_20_has_the_drag_of_dennis_and_chang() {
 
 /// cases/sphere_re20_3d.ron in the tank CI runs: 5 D x 5 D across (frontal area 3.1% of the
 /// cell), the inlet 4 D upstream of the centre and the outlet 5 D downstream, D / dp = 4
-/// (14,368 fluid particles, 32 on the sphere), to `end` s.
+/// (14,368 fluid particles, 32 on the sphere), to `end` s, with the lattice walls (the case
+/// file's conforming layers at R = 2 dp are 33 particles laid at random, and their asymmetry
+/// gives a side force of 2.6% of the drag, over the 2% the check allows; docs/validation.md).
 fn sphere_in_the_ci_tank(end: &str) -> Case {
     let end = format!("end_time: {end}");
     let cut = [
@@ -171,6 +173,7 @@ fn sphere_in_the_ci_tank(end: &str) -> Case {
         ("point: [1.3, 0.3, 0.3]", "point: [1.0, 0.25, 0.25]"),
         ("level: 0.6", "level: 0.5"),
         ("end_time: 1.0", end.as_str()),
+        ("solid_walls: Some(Conforming)", "solid_walls: None"),
     ];
     common::case_edited("sphere_re20_3d.ron", &cut)
 }
@@ -257,11 +260,11 @@ fn check_sphere_model(model: BoundaryName, gap_bound: f64) {
     assert!(sphere.gap_ratio.abs() < gap_bound, "{boundary}: G = {}", sphere.gap_ratio);
 }
 
-/// The case file itself, D / dp = 6 in a cell 6 D across with the inlet 5 D upstream, to
-/// 1 s, C_d over 0.6-1 s (40 minutes on two cores). **It fails today**: C_d = 2.885, 10.6%
-/// above the correlation, with the excess in the viscous part, which grows with resolution
-/// from D/dp = 4 to 6 (docs/validation.md). It stays as the measure that a converged 3D wall
-/// shear has to pass.
+/// The case file itself, D / dp = 6 in a cell 6 D across with the inlet 5 D upstream, its
+/// conforming walls, to 1 s, C_d over 0.6-1 s (21 minutes on two cores). Measured 2.680,
+/// +2.7% from the correlation (2026-12-25). With the lattice walls it was 2.885, +10.6%, and
+/// failed: the lattice's staircase ball raised the pressure part by a fifth
+/// (docs/validation.md).
 #[test]
 #[ignore]
 fn sphere_at_re_20_at_the_case_resolution() {

@@ -137,7 +137,9 @@ pub fn particles<const D: usize>(
             });
         }
     }
-    shell::match_shell_masses(case, &solids, &mut set);
+    let conforming: Vec<&dyn Shape3> =
+        solids.iter().filter(|s| s.conforming && s.spacing == dp).map(|s| &*s.shape).collect();
+    shell::match_shell_masses(case, &conforming, &mut set);
     let (tmin, tmax) = (to_vector::<D>(&geo.tank_min), to_vector::<D>(&geo.tank_max));
     let reach = layers as Real * dp;
     let hydrostatic = |x: &Vector<D>| {

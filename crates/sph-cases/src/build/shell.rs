@@ -1,10 +1,9 @@
 //! The mass of the fluid beside a conforming 3D wall: the water the lattice laid there stands
 //! for the true body's outside, not the lattice's.
 
-use super::Solid;
 use crate::case::{to_vector, Case};
 use sph_core::{ParticleKind, ParticleSet, Real, Vector};
-use sph_geometry::fill_box;
+use sph_geometry::{fill_box, Shape3};
 
 /// Whether x lies in one of the case's fluid blocks (their boxes, a shaped surface left out).
 fn in_a_block(case: &Case, x: &Vector<3>) -> bool {
@@ -13,21 +12,21 @@ fn in_a_block(case: &Case, x: &Vector<3>) -> bool {
 
 /// The volume of the body inside the fluid blocks, m^3: the body's own volume where its
 /// bounds lie in one block, else a count on a lattice of spacing dp/5 over its bounds.
-fn wetted_volume(case: &Case, solid: &Solid) -> Real {
-    let (lo, hi) = solid.shape.bounds();
+fn wetted_volume(case: &Case, shape: &dyn Shape3) -> Real {
+    let (lo, hi) = shape.bounds();
     if in_a_block(case, &lo) && in_a_block(case, &hi) && case.geometry.fluid.len() == 1 {
-        return solid.shape.volume();
+        return shape.volume();
     }
     let fine = case.dp / 5.0;
     let inside = fill_box(&lo, &hi, fine)
         .into_iter()
-        .filter(|x| in_a_block(case, x) && solid.shape.signed_distance(x) < 0.0)
+        .filter(|x| in_a_block(case, x) && shape.signed_distance(x) < 0.0)
         .count();
     inside as Real * fine.powi(3)
 }
 
-/// Gives the fluid beside each conforming solid at the case's spacing the mass of the water it
-/// stands for.
+/// Gives the fluid beside each of `shapes` (the conforming solids at the case's spacing) the
+/// mass of the water it stands for.
 ///
 /// The fluid is the lattice less the points inside the body, so it holds the water of the
 /// lattice's body (V_l, the cells of the points removed), while the conforming wall holds the
@@ -41,7 +40,7 @@ fn wetted_volume(case: &Case, solid: &Solid) -> Real {
 /// true body's outside. Returns, for each solid corrected, the factor.
 pub(super) fn match_shell_masses<const D: usize>(
     case: &Case,
-    solids: &[Solid],
+    shapes: &[&dyn Shape3],
     set: &mut ParticleSet<D>,
 ) -> Vec<Real> {
     let dp = case.dp;
@@ -49,24 +48,22 @@ pub(super) fn match_shell_masses<const D: usize>(
         return Vec::new();
     }
     let mut factors = Vec::new();
-    for solid in solids.iter().filter(|s| s.conforming && s.spacing == dp) {
-        let (lo, hi) = solid.shape.bounds();
+    for &shape in shapes {
+        let (lo, hi) = shape.bounds();
         let removed = case
             .geometry
             .fluid
             .iter()
             .flat_map(|b| fill_box(&to_vector::<3>(&b.min), &to_vector::<3>(&b.max), dp))
-            .filter(|x| {
-                (0..3).all(|k| x[k] >= lo[k] && x[k] <= hi[k]) && solid.shape.signed_distance(x) < 0.0
-            })
+            .filter(|x| (0..3).all(|k| x[k] >= lo[k] && x[k] <= hi[k]) && shape.signed_distance(x) < 0.0)
             .count();
-        let excess = removed as Real * dp.powi(3) - wetted_volume(case, solid);
+        let excess = removed as Real * dp.powi(3) - wetted_volume(case, shape);
         let shell: Vec<usize> = (0..set.len())
             .filter(|&i| {
                 let x = Vector::<3>::from_fn(|k, _| set.positions()[i][k]);
                 set.kinds()[i] == ParticleKind::Fluid
                     && (0..3).all(|k| x[k] >= lo[k] - dp && x[k] <= hi[k] + dp)
-                    && (0.0..dp).contains(&solid.shape.signed_distance(&x))
+                    && (0.0..dp).contains(&shape.signed_distance(&x))
             })
             .collect();
         if shell.is_empty() {
