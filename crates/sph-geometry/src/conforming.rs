@@ -17,6 +17,12 @@ pub struct DomainFace {
     pub side: Real,
 }
 
+/// How far x lies on the domain's side of the nearest of `faces`, m (negative behind one;
+/// infinite with no face).
+fn face_clearance(faces: &[DomainFace], x: &Vector<3>) -> Real {
+    faces.iter().map(|f| f.side * (x[f.axis] - f.at)).fold(Real::INFINITY, Real::min)
+}
+
 /// A hash grid of the particles kept so far, of cell edge `cell`.
 struct Grid {
     cell: Real,
@@ -83,8 +89,7 @@ fn layer_candidates(
             }
             let y = cp + inward * (depth / dist);
             let sd = shape.signed_distance(&y);
-            let in_domain = faces.iter().all(|f| f.side * (y[f.axis] - f.at) > 0.0);
-            (sd < 0.0 && (sd + depth).abs() <= 0.25 * dp && in_domain).then_some(y)
+            (sd < 0.0 && (sd + depth).abs() <= 0.25 * dp && face_clearance(faces, &y) > 0.0).then_some(y)
         })
         .collect()
 }
@@ -105,7 +110,7 @@ fn thin(
     let mut grid = Grid::new(r);
     for &i in order {
         let x = &candidates[i];
-        if faces.iter().any(|f| f.side * (x[f.axis] - f.at) < 0.5 * r)
+        if face_clearance(faces, x) < 0.5 * r
             || grid.crowded(&kept, x, r)
             || grid_above.crowded(above, x, 0.6 * dp)
         {
@@ -170,8 +175,10 @@ pub fn conforming_solid_particles(
         let depth = (k as Real + 0.5) * dp;
         let band: Vec<(Vector<3>, Real)> =
             near.iter().filter(|(_, sd)| (sd + depth).abs() <= fine).copied().collect();
-        let in_domain = |x: &Vector<3>| faces.iter().all(|f| f.side * (x[f.axis] - f.at) > 0.0);
-        let shell = band.iter().filter(|(x, sd)| (sd + depth).abs() <= 0.5 * fine && in_domain(x)).count();
+        let shell = band
+            .iter()
+            .filter(|(x, sd)| (sd + depth).abs() <= 0.5 * fine && face_clearance(faces, x) > 0.0)
+            .count();
         let target = shell as Real * fine * fine / (dp * dp);
         let candidates = layer_candidates(shape, &band, depth, dp, faces);
         let order = shuffled(candidates.len());

@@ -354,8 +354,7 @@ fn the_wigley_hull_gets_conforming_layers() {
         assert!((0.0..2.0).contains(&k) && (sd + (k + 0.5) * dp).abs() <= 0.25 * dp + 1e-12, "depth {}", -sd);
         assert!((m.norm() + 2.0 * sd).abs() < 1e-9);
     }
-    let fine = Wigley::new(2.5, 0.25, 0.15625, 0.1, Vector::<3>::new(3.0, 0.0, 0.6)).unwrap();
-    let shell = solid_particles(&fine, &Vector::<3>::zeros(), dp / 4.0, 8).len() as Real * (dp / 4.0).powi(3);
+    let shell = solid_particles(&hull, &Vector::<3>::zeros(), dp / 4.0, 8).len() as Real * (dp / 4.0).powi(3);
     let volume = walls.len() as Real * dp.powi(3);
     assert!((volume / shell - 1.0).abs() < 0.1, "layers hold {volume} m^3 against the shell's {shell}");
 }

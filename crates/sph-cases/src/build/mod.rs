@@ -104,6 +104,11 @@ pub fn particles<const D: usize>(
     let boxes = box_corners::<D>(case);
     let solids = curved_solids(case)?;
     let in_body = |x: &Vector<D>| in_a_body(case, &shapes, &boxes, &solids, x);
+    // The conforming solids at the case's spacing, and the volume of the lattice cells each
+    // takes from the fluid ([`shell::match_shell_masses`]).
+    let conforming: Vec<&dyn Shape3> =
+        solids.iter().filter(|s| s.conforming && s.spacing == dp).map(|s| &*s.shape).collect();
+    let mut taken = vec![0.0; conforming.len()];
     for block in &geo.fluid {
         let (lo, hi) = (to_vector::<D>(&block.min), to_vector::<D>(&block.max));
         let velocity = block.velocity.as_deref().map_or(Vector::<D>::zeros(), to_vector::<D>);
@@ -120,6 +125,14 @@ pub fn particles<const D: usize>(
                 x[up] = floor + (x[up] - floor) * scale;
             }
             if in_body(&x) {
+                if !conforming.is_empty() {
+                    let x3 = Vector::<3>::from_fn(|k, _| x[k.min(D - 1)]);
+                    for (v, shape) in taken.iter_mut().zip(&conforming) {
+                        if shape.signed_distance(&x3) < 0.0 {
+                            *v += volume * scale;
+                        }
+                    }
+                }
                 continue;
             }
             let p = block.pressure + case.rho0 * g * (top - x[up]);
@@ -137,9 +150,7 @@ pub fn particles<const D: usize>(
             });
         }
     }
-    let conforming: Vec<&dyn Shape3> =
-        solids.iter().filter(|s| s.conforming && s.spacing == dp).map(|s| &*s.shape).collect();
-    shell::match_shell_masses(case, &conforming, &mut set);
+    shell::match_shell_masses(case, &conforming, &taken, &mut set);
     let (tmin, tmax) = (to_vector::<D>(&geo.tank_min), to_vector::<D>(&geo.tank_max));
     let reach = layers as Real * dp;
     let hydrostatic = |x: &Vector<D>| {
@@ -200,8 +211,11 @@ fn box_corners<const D: usize>(case: &Case) -> Vec<(usize, Vector<D>, Vector<D>)
 /// box, or inside a curved solid. A curved solid's walls are the lattice points inside it
 /// ([`solid_walls`]): a fluid point of the same lattice outside it is at least dp from every
 /// one, and the two partition the lattice, so the fluid keeps every point outside (a clearance
-/// of dp/2 would leave a shell half a cell thick empty and make the body look larger). Off that
-/// lattice, or beside a finer wall, the clearance is dp/2.
+/// of dp/2 would leave a shell half a cell thick empty and make the body look larger). Beside
+/// conforming layers (`solid_walls: Conforming`, whose first layer lies dp/2 under the
+/// surface) the fluid also keeps every point outside, and the fluid within dp of the body takes
+/// the mass of the true body's outside ([`shell::match_shell_masses`]). Off that lattice, or
+/// beside a finer lattice wall, the clearance is dp/2.
 fn in_a_body<const D: usize>(
     case: &Case,
     shapes: &[Box<dyn Shape2>],

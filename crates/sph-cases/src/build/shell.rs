@@ -1,7 +1,7 @@
 //! The mass of the fluid beside a conforming 3D wall: the water the lattice laid there stands
 //! for the true body's outside, not the lattice's.
 
-use crate::case::{to_vector, Case};
+use crate::case::Case;
 use sph_core::{ParticleKind, ParticleSet, Real, Vector};
 use sph_geometry::{fill_box, Shape3};
 
@@ -26,38 +26,32 @@ fn wetted_volume(case: &Case, shape: &dyn Shape3) -> Real {
 }
 
 /// Gives the fluid beside each of `shapes` (the conforming solids at the case's spacing) the
-/// mass of the water it stands for.
+/// mass of the water it stands for; `taken[i]` is the volume of the lattice cells that
+/// `shapes[i]` took from the fluid blocks (the cells of the points inside it), m^3.
 ///
 /// The fluid is the lattice less the points inside the body, so it holds the water of the
-/// lattice's body (V_l, the cells of the points removed), while the conforming wall holds the
-/// fluid off the true body (V, [`wetted_volume`]). The fluid's particles each fill their cell at
-/// their density, and with the density from the continuity equation a particle keeps that
-/// volume wherever it moves: V_l - V of water too little (or too much) would stay beside the
-/// body as a packing defect and shift the level and the body's load by rho0 g (V_l - V) (the
-/// lattice walls' buoyancy follows V_l, -5.3% .. +5.9% at R = 4 dp). So the fluid particles
-/// within dp of the surface (0 <= signed distance < dp) share that difference: their masses
-/// are scaled by 1 + (V_l - V) / (N dp^3), N their number, and the fluid holds the water of the
-/// true body's outside. Returns, for each solid corrected, the factor.
+/// lattice's body (V_l = `taken`), while the conforming wall holds the fluid off the true body
+/// (V, [`wetted_volume`]). The fluid's particles each fill their cell at their density, and
+/// with the density from the continuity equation a particle keeps that volume wherever it
+/// moves: V_l - V of water too little (or too much) would stay beside the body as a packing
+/// defect and shift the level and the body's load by rho0 g (V_l - V) (the lattice walls'
+/// buoyancy follows V_l, -5.3% .. +5.9% at R = 4 dp). So the fluid particles within dp of the
+/// surface (0 <= signed distance < dp) share that difference: their masses are scaled by
+/// 1 + (V_l - V) / (N dp^3), N their number, and the fluid holds the water of the true body's
+/// outside.
 pub(super) fn match_shell_masses<const D: usize>(
     case: &Case,
     shapes: &[&dyn Shape3],
+    taken: &[Real],
     set: &mut ParticleSet<D>,
-) -> Vec<Real> {
+) {
     let dp = case.dp;
     if D != 3 {
-        return Vec::new();
+        return;
     }
-    let mut factors = Vec::new();
-    for &shape in shapes {
+    for (&shape, &lattice) in shapes.iter().zip(taken) {
         let (lo, hi) = shape.bounds();
-        let removed = case
-            .geometry
-            .fluid
-            .iter()
-            .flat_map(|b| fill_box(&to_vector::<3>(&b.min), &to_vector::<3>(&b.max), dp))
-            .filter(|x| (0..3).all(|k| x[k] >= lo[k] && x[k] <= hi[k]) && shape.signed_distance(x) < 0.0)
-            .count();
-        let excess = removed as Real * dp.powi(3) - wetted_volume(case, shape);
+        let excess = lattice - wetted_volume(case, shape);
         let shell: Vec<usize> = (0..set.len())
             .filter(|&i| {
                 let x = Vector::<3>::from_fn(|k, _| set.positions()[i][k]);
@@ -74,7 +68,5 @@ pub(super) fn match_shell_masses<const D: usize>(
         for &i in &shell {
             fields.mass[i] *= factor;
         }
-        factors.push(factor);
     }
-    factors
 }

@@ -418,7 +418,8 @@ pub enum SolidWalls {
     Lattice,
     /// Layers at depths (k + 1/2) dp that follow the surface, about one particle per dp^2
     /// (`sph_geometry::conforming_solid_particles`), as the 2D bodies have; the fluid keeps
-    /// the lattice points at least dp/2 outside. The body the flow sees is the true one.
+    /// every lattice point outside, and the fluid within dp of the body takes the mass of the
+    /// true body's outside. The body the flow sees is the true one.
     Conforming,
 }
 
