@@ -485,12 +485,17 @@ fn symmetry_plane_fields_are_checked() {
     assert_names(&refused(&t), &["geometry.symmetry_plane", "open_boundaries[0]"]);
     let t = text.replace(plane, "symmetry_plane: Some(TankFace(axis: 1, side: Middle)),");
     assert_names(&refused(&t), &["Middle"]);
-    // Splitting would split an image.
-    let t = text.replace(
-        "force_coefficients:",
-        "refinement: Some((pattern: Square, regions: [Box(min: [1.0, 0.0, 0.2], max: [4.0, 0.3, 0.6], level: 1)])),\n    force_coefficients:",
-    );
-    assert_names(&refused(&t), &["refinement", "symmetry plane"]);
+    // Refinement with a plane is taken (tests/symmetry.rs checks it against the whole domain),
+    // and its fields are still checked.
+    let region = "regions: [Box(min: [1.0, 0.0, 0.2], max: [4.0, 0.3, 0.6], level: 1)]";
+    let with = |pattern: &str| {
+        text.replace(
+            "force_coefficients:",
+            &format!("refinement: Some((pattern: {pattern}, {region})),\n    force_coefficients:"),
+        )
+    };
+    Case::from_ron(&with("Icosahedron")).unwrap();
+    assert_names(&refused(&with("Square")), &["refinement.pattern", "Square", "Icosahedron"]);
     // Gravity with a component across the plane.
     let t = text.replace("gravity: [0.0, 0.0, -9.81]", "gravity: [0.0, -1.0, -9.81]");
     assert_names(&refused(&t), &["gravity", "vertical"]);

@@ -215,6 +215,11 @@ fn a_halo_short_of_the_support_is_seen() {
 /// column 2a wide and 2a high, a = 57.15 mm, dp = a/16), with the centre line x = 0 a symmetry
 /// plane (tests/symmetry.rs shows it is the half of the whole run), and walls `boundary`.
 fn half_dam_break(boundary: &str) -> sph_cases::case::Case {
+    half_dam_break_with(boundary, &[])
+}
+
+/// [`half_dam_break`] with more of the case's fields set.
+fn half_dam_break_with(boundary: &str, more: &[(&str, &str)]) -> sph_cases::case::Case {
     let a: Real = 0.05715;
     let geometry = format!(
         "Geometry(tank_min: [0.0, 0.0], tank_max: [{}, {}], fluid: [FluidBlock(min: [0.0, 0.0], \
@@ -224,17 +229,16 @@ fn half_dam_break(boundary: &str) -> sph_cases::case::Case {
         2.0 * a
     );
     let dp = format!("{}", a / 16.0);
-    common::case_with(
-        "dam_break_2d.ron",
-        &[
-            ("dp", dp.as_str()),
-            ("boundary", boundary),
-            ("front", "None"),
-            ("validation", "None"),
-            ("gauges", "[]"),
-            ("geometry", geometry.as_str()),
-        ],
-    )
+    let mut sets = vec![
+        ("dp", dp.as_str()),
+        ("boundary", boundary),
+        ("front", "None"),
+        ("validation", "None"),
+        ("gauges", "[]"),
+        ("geometry", geometry.as_str()),
+    ];
+    sets.extend_from_slice(more);
+    common::case_with("dam_break_2d.ron", &sets)
 }
 
 /// A symmetry plane across ranks. Each rank lays the images of what it holds, its neighbours'
@@ -331,6 +335,58 @@ fn paired(a: &ParticleSet<2>, b: &ParticleSet<2>, tol: Real) -> (Vec<(usize, usi
     (pairs, left.len())
 }
 
+/// The differences of a refined run across ranks from the undivided one, as [`differences`]
+/// gives them (positions relative to `length`), with the particles [`paired`]; every h must
+/// agree to 1e-12. Also returns how many were paired by position.
+fn refined_differences(whole: &ParticleSet<2>, divided: &ParticleSet<2>, length: Real) -> ([Real; 3], usize) {
+    let (pairs, by_position) = paired(whole, divided, 1e-6);
+    let v_max = whole.velocities().iter().map(|v| v.norm()).fold(0.0, Real::max);
+    let mut diff = [0.0 as Real; 3];
+    for &(i, k) in &pairs {
+        diff[0] = diff[0].max((whole.positions()[i] - divided.positions()[k]).norm() / length);
+        diff[1] = diff[1].max((whole.velocities()[i] - divided.velocities()[k]).norm() / v_max);
+        diff[2] = diff[2].max((whole.densities()[i] - divided.densities()[k]).abs() / 1000.0);
+        let (hi, hk) = (whole.smoothing_lengths()[i], divided.smoothing_lengths()[k]);
+        assert!((hi - hk).abs() <= 1e-12 * hi, "h {hi} against {hk}");
+    }
+    (diff, by_position)
+}
+
+/// Refinement beside a symmetry plane across ranks: the half dam break with the water within
+/// 3 cm of the plane split (the square pattern, a pass every 10 steps, no merges), cut along y
+/// at 0.1 m on two ranks so the plane and the refined strip span both slabs. The strip's top is
+/// 0.1 mm below the column's top row (at 0.11251 m), which falls about 0.2 mm in the 200 steps
+/// (g t^2 / 2 at 6.6 ms), so that row splits during the steps, on the upper rank, beside the
+/// plane and within the lower rank's halo. Each rank lays the images of what it holds, the
+/// copies of the other's new particles included, after the settlement and before the fit of
+/// h; without that the settlement has dropped the images with the halo and the fit near the
+/// plane sees none. The bound is the other tests' 1e-12.
+#[test]
+fn refinement_beside_a_symmetry_plane_steps_across_slabs_as_the_undivided_run() {
+    let strip = "Some((pattern: Square, merge: false, every: 10, \
+                 regions: [Box(min: [0.0, 0.0], max: [0.03, 0.11241], level: 1)]))";
+    let case = half_dam_break_with("Dynamic", &[("refinement", strip)]);
+    let whole = undivided_run(&case);
+    let options =
+        |solver: &sph_solver::Solver<2>| Decomposition { axis: Some(1), ..case_options(&case, 0)(solver) };
+    let d = divided_at(&case, 2, options, Some(vec![0.1]));
+    let (diff, by_position) = refined_differences(&whole, &d.particles, 8.0 * 0.05715);
+    println!(
+        "refined half dam break, cut along y, to {:.4} s: {} particles, splits per rank {:?}, images {:?}, halo {:?}, \
+         {by_position} paired by position, differences {diff:?}",
+        d.time,
+        whole.len(),
+        d.splits,
+        d.images,
+        d.halo
+    );
+    assert!(d.splits[1] > 0, "splits on the upper rank during the steps: {:?}", d.splits);
+    assert!(d.images.iter().all(|&(n, _)| n > 0), "images on every rank: {:?}", d.images);
+    for (what, e) in ["position", "velocity", "density"].iter().zip(diff) {
+        assert!(e <= 1e-12, "{what} differs by {e:e} (relative)");
+    }
+}
+
 /// Refinement across ranks: the towing-tank cylinder at dp = D/6 with a ring of level 1 (the
 /// square pattern: four daughters) 0.1 m around it, a pass every 10 steps, cut through the
 /// cylinder's centre (x = 1.5 m) so the ring spans both slabs. Each rank splits its own
@@ -347,16 +403,7 @@ fn refinement_steps_across_slabs_as_the_undivided_run() {
         common::case_with("cylinder_re20_2d.ron", &[("dp", "0.016666666666666666"), ("refinement", ring)]);
     let whole = undivided_run(&case);
     let d = divided_at(&case, 2, case_options(&case, 0), Some(vec![1.5]));
-    let (pairs, by_position) = paired(&whole, &d.particles, 1e-6);
-    let v_max = whole.velocities().iter().map(|v| v.norm()).fold(0.0, Real::max);
-    let mut diff = [0.0 as Real; 3];
-    for &(i, k) in &pairs {
-        diff[0] = diff[0].max((whole.positions()[i] - d.particles.positions()[k]).norm() / 2.7);
-        diff[1] = diff[1].max((whole.velocities()[i] - d.particles.velocities()[k]).norm() / v_max);
-        diff[2] = diff[2].max((whole.densities()[i] - d.particles.densities()[k]).abs() / 1000.0);
-        let (hi, hk) = (whole.smoothing_lengths()[i], d.particles.smoothing_lengths()[k]);
-        assert!((hi - hk).abs() <= 1e-12 * hi, "h {hi} against {hk}");
-    }
+    let (diff, by_position) = refined_differences(&whole, &d.particles, 2.7);
     println!(
         "refined cylinder, cut at 1.5 m: {} particles, splits per rank {:?}, halo {:?}, settlements {}, \
          {by_position} paired by position, differences {diff:?}",

@@ -190,3 +190,126 @@ fn a_half_3d_dam_break_with_mdbc_walls_is_the_half_of_the_whole() {
     // Start indices: y counted from the plane in both (the whole's tank starts at -0.1 m).
     assert_half_of_whole("3D mDBC", &half, &whole, 1, dp);
 }
+
+/// A fluid particle's state for the refined comparison: position, velocity, h, mass.
+type State = (Vec<Real>, Vec<Real>, Real, Real);
+
+/// The fluid of `p` on the domain side of the plane normal to `axis` at 0 (`right`), or the
+/// rest mirrored onto it.
+fn side<const D: usize>(p: &ParticleSet<D>, axis: usize, right: bool) -> Vec<State> {
+    (0..p.len())
+        .filter(|&i| p.kinds()[i] == ParticleKind::Fluid && (p.positions()[i][axis] >= 0.0) == right)
+        .map(|i| {
+            let (mut x, mut v): (Vec<Real>, Vec<Real>) =
+                (p.positions()[i].iter().copied().collect(), p.velocities()[i].iter().copied().collect());
+            if !right {
+                x[axis] = -x[axis];
+                v[axis] = -v[axis];
+            }
+            (x, v, p.smoothing_lengths()[i], p.masses()[i])
+        })
+        .collect()
+}
+
+/// Pairs every particle of `a` with the nearest of `b` (each used once, the count equal) and
+/// returns the RMS and largest distances, m, and the largest differences of velocity (m/s),
+/// h and mass (relative). Refinement's daughters have no start point to pair them by.
+fn paired_differences(a: &[State], b: &[State]) -> (Real, Real, Real, Real, Real) {
+    assert_eq!(a.len(), b.len(), "the same count of fluid particles");
+    let d2 = |x: &[Real], y: &[Real]| x.iter().zip(y).map(|(p, q)| (p - q).powi(2)).sum::<Real>();
+    let mut used = vec![false; b.len()];
+    let (mut sum, mut worst, mut dv, mut dh, mut dm) =
+        (0.0, 0.0 as Real, 0.0 as Real, 0.0 as Real, 0.0 as Real);
+    for (x, v, h, m) in a {
+        let k = (0..b.len())
+            .filter(|&k| !used[k])
+            .min_by(|&k, &l| d2(x, &b[k].0).total_cmp(&d2(x, &b[l].0)))
+            .expect("a particle left");
+        used[k] = true;
+        let d = d2(x, &b[k].0).sqrt();
+        sum += d * d;
+        worst = worst.max(d);
+        dv = dv.max(d2(v, &b[k].1).sqrt());
+        dh = dh.max((h - b[k].2).abs() / h);
+        dm = dm.max((m - b[k].3).abs() / m);
+    }
+    ((sum / a.len() as Real).sqrt(), worst, dv, dh, dm)
+}
+
+/// Refinement beside a symmetry plane: the 3D half dam break above with the water within 3 cm
+/// of the plane split to level 1 (the icosahedron, 13 daughters at dp / 13^(1/3)), a pass every
+/// 10 steps and no merges (a stencil wider than the level one, below), is the whole run's half
+/// after 0.1 s: every particle where the
+/// whole's is, with its velocity, its h and its mass.
+///
+/// What it checks: a split beside the plane lays the daughters its stencil puts beyond the
+/// plane at their images (the daughters of the parent's own image in the whole domain), and
+/// the fit of h after a pass reads the images of the new particles (the images are laid afresh
+/// first; with the parents' stale images the h near the plane is off by the level ratio's
+/// share). The bound is the test above's: ten times the whole run's own asymmetry (its halves
+/// differ only in the order of their sums). Merges are left out: they choose their groups
+/// among the particles on one side, and the whole run's groups may straddle the plane.
+#[test]
+fn a_refined_half_3d_dam_break_is_the_half_of_the_whole() {
+    let dp = 0.01;
+    // A wider stencil than the level one (which lays the daughters within 0.36 dp of the
+    // parent across the plane, so only a parent that came within that of the plane would
+    // cross it): eps h = 0.78 dp, so the first row's daughters along -y cross.
+    let refinement =
+        "Some((pattern: Icosahedron, stencil: Given(eps: 0.6, alpha: 0.9, lambda_centre: Some(0.1)), \
+                      merge: false, every: 10, \
+                      regions: [Box(min: [0.0, -0.03, 0.0], max: [0.3, 0.03, 0.15], level: 1)]))";
+    let case = |half: bool| {
+        let (y0, plane) = if half { (0.0, "Some(TankFace(axis: 1, side: Low))") } else { (-0.1, "None") };
+        let geometry = format!(
+            "Geometry(tank_min: [0.0, {y0}, 0.0], tank_max: [0.3, 0.1, 0.15], \
+             fluid: [FluidBlock(min: [0.0, {y0}, 0.0], max: [0.06, 0.1, 0.1])], symmetry_plane: {plane})"
+        );
+        common::case_with(
+            "still_water_3d.ron",
+            &[
+                ("geometry", &geometry),
+                ("boundary", "Mdbc"),
+                ("validation", "None"),
+                ("end_time", "0.1"),
+                ("refinement", refinement),
+            ],
+        )
+    };
+    let run = |case: &Case| {
+        let (mut solver, _) = build::solver::<3>(case).unwrap();
+        let initial = solver.refined();
+        while solver.time() < 0.1 {
+            solver.step().unwrap();
+        }
+        (solver.own_particles().into_owned(), initial, solver.refined())
+    };
+    let (whole, whole_initial, whole_ledger) = run(&case(false));
+    let (half, initial, ledger) = run(&case(true));
+    eprintln!("whole: initial {whole_initial:?}, at the end {whole_ledger:?}");
+    eprintln!("half: initial {initial:?}, at the end {ledger:?}");
+    assert!(initial.mirrored > 0, "the initial splits laid no daughter at its image: {initial:?}");
+    assert!(ledger.splits > initial.splits, "no split during the steps: {ledger:?}");
+    assert_eq!(2 * ledger.splits, whole_ledger.splits, "the half splits half the whole's parents");
+    let (right, left) = (side(&whole, 1, true), side(&whole, 1, false));
+    let mine = side(&half, 1, true);
+    assert!(side(&half, 1, false).is_empty(), "no fluid of the half beyond the plane");
+    let (rms, worst, dv, dh, dm) = paired_differences(&mine, &right);
+    let (rms_lr, worst_lr, dv_lr, dh_lr, _) = paired_differences(&left, &right);
+    eprintln!(
+        "refined 3D: {} particles in the half; half against whole: RMS {:.2e} dp, largest {:.2e} dp, \
+         velocity {dv:.2e} m/s, h {dh:.2e}, mass {dm:.2e}; the whole's own asymmetry: RMS {:.2e} dp, \
+         largest {:.2e} dp, velocity {dv_lr:.2e} m/s, h {dh_lr:.2e}",
+        mine.len(),
+        rms / dp,
+        worst / dp,
+        rms_lr / dp,
+        worst_lr / dp
+    );
+    let floor = 1e-12 * dp;
+    assert!(rms <= (10.0 * rms_lr).max(floor), "RMS distance {:.3e} dp", rms / dp);
+    assert!(worst <= (10.0 * worst_lr).max(floor), "largest distance {:.3e} dp", worst / dp);
+    assert!(dv <= (10.0 * dv_lr).max(1e-12), "velocity differs by {dv:e} m/s");
+    assert!(dh <= (10.0 * dh_lr).max(1e-12), "h differs by {dh:e} (relative)");
+    assert!(dm <= 1e-12, "mass differs by {dm:e} (relative)");
+}

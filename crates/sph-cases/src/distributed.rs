@@ -22,8 +22,9 @@
 //!   included (the images draw no ids). Refinement: each rank splits and merges its own
 //!   particles, every rank fits h when any rank's pass changed something, the ranks number
 //!   what they created in consecutive blocks (`Distributed::step`), and the halo reaches the
-//!   smoothing's width ([`halo_width`]). The refinement ledger is not in a distributed run's
-//!   `diagnostics.csv`.
+//!   smoothing's width ([`halo_width`]). With both, each rank lays its images afresh before
+//!   the fit of h, so the fit reads the images of every rank's new particles. The refinement
+//!   ledger is not in a distributed run's `diagnostics.csv`.
 
 use crate::build;
 use crate::case::{BoundaryName, Case};

@@ -16,6 +16,9 @@ pub struct Ledger {
     /// spacing to another particle, or its group was spread wider than that spacing (the
     /// members stay and are tried again at the next pass).
     pub merge_blocked: u64,
+    /// Daughters laid at their mirror image because the stencil put them beyond a symmetry
+    /// plane ([`crate::Refiner::mirror_across`]); counted among `created` too.
+    pub mirrored: u64,
     /// Particles created (daughters and merged particles).
     pub created: u64,
     /// Particles removed (parents and merge members).
@@ -32,6 +35,7 @@ impl std::ops::AddAssign for Ledger {
         self.merges += o.merges;
         self.blocked += o.blocked;
         self.merge_blocked += o.merge_blocked;
+        self.mirrored += o.mirrored;
         self.created += o.created;
         self.removed += o.removed;
         self.mass_created += o.mass_created;

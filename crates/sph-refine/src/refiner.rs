@@ -4,7 +4,7 @@
 use crate::region::{target_level, Region};
 use crate::{Ledger, RefineError, Stencil, LEVEL};
 use rayon::prelude::*;
-use sph_core::{FieldHandle, NewParticle, ParticleKind, ParticleSet, Real, Vector};
+use sph_core::{FieldHandle, NewParticle, ParticleKind, ParticleSet, Real, SymmetryPlane, Vector};
 use sph_kernels::Kernel;
 use sph_neighbours::{CellList, NeighbourSearch};
 
@@ -34,6 +34,12 @@ pub trait Refiner<const D: usize>: Send {
     /// After a pass: fits the fields to the new particles if `changed` (a pass changed the
     /// particles here, or, in a distributed run, on any rank).
     fn settle(&mut self, particles: &mut ParticleSet<D>, changed: bool) -> Result<(), RefineError>;
+    /// The domain ends at a symmetry plane: a daughter that a split would lay beyond it is
+    /// laid at its mirror image instead, with its velocity and vector fields reflected (the
+    /// daughter of the parent's own image that the whole domain would have on this side), and
+    /// the wall check reads the daughter where it is laid. Called before
+    /// [`Refiner::initialise`]. The default (a scheme that creates nothing) ignores it.
+    fn mirror_across(&mut self, _plane: SymmetryPlane) {}
     /// One pass after step `step` in one process, if due: splits, merges, and the fields
     /// fitted. Returns what it did.
     fn apply(&mut self, particles: &mut ParticleSet<D>, step: u64) -> Result<Ledger, RefineError> {
@@ -94,6 +100,8 @@ pub struct Refinement<const D: usize, K: Kernel<D>> {
     /// daughters.
     walls: Vec<Vector<D>>,
     wall_cells: CellList<D>,
+    /// A symmetry plane the domain ends at ([`Refiner::mirror_across`]).
+    plane: Option<SymmetryPlane>,
 }
 
 impl<const D: usize, K: Kernel<D>> std::fmt::Debug for Refinement<D, K> {
@@ -149,6 +157,7 @@ impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
             level: None,
             walls: Vec::new(),
             wall_cells: CellList::new(),
+            plane: None,
         })
     }
 
@@ -215,11 +224,15 @@ impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
             // pass.
             let h = self.nominal_h(l - 1);
             let daughters = self.params.stencil.daughters::<D>(&x, h);
-            if daughters.iter().any(|(xd, _)| self.near_wall(xd, l)) {
+            // Beyond a symmetry plane a daughter is laid at its image (below).
+            let beyond = |xd: &Vector<D>| self.plane.filter(|p| p.depth(xd) < 0.0);
+            let laid = |xd: &Vector<D>| beyond(xd).map_or(*xd, |p| p.reflect_point(*xd));
+            if daughters.iter().any(|(xd, _)| self.near_wall(&laid(xd), l)) {
                 ledger.blocked += 1;
                 continue;
             }
             for (xd, lambda) in daughters {
+                let across = beyond(&xd);
                 let d = NewParticle {
                     position: xd,
                     velocity: v,
@@ -233,6 +246,10 @@ impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
                     .push_from(i, d)
                     .ok_or_else(|| RefineError::Particles(format!("no particle {i}")))?;
                 let last = particles.len() - 1;
+                if let Some(plane) = across {
+                    particles.reflect_row(last, &plane);
+                    ledger.mirrored += 1;
+                }
                 particles.scalar_mut(lv)[last] = l as Real;
                 ledger.created += 1;
                 ledger.mass_created += lambda * m;
@@ -581,6 +598,10 @@ impl<const D: usize, K: Kernel<D>> Refiner<D> for Refinement<D, K> {
             self.smooth_h(particles)?;
         }
         Ok(())
+    }
+
+    fn mirror_across(&mut self, plane: SymmetryPlane) {
+        self.plane = Some(plane);
     }
 }
 

@@ -179,19 +179,23 @@ impl<const D: usize> Solver<D> {
         } = parts;
         model.initialise(&mut particles)?;
         open.initialise(&mut particles, model.eos())?;
+        // A split lays no daughter beyond the plane.
+        if let Some(m) = &symmetry {
+            refine.mirror_across(m.plane());
+        }
         // The initial refinement before the integrator registers its fields (zero for all).
         let refined = refine.initialise(&mut particles)?;
         integrator.initialise(&mut particles)?;
         // The images last, so they carry every field the parts registered.
         if let Some(m) = &mut symmetry {
-            if refine.name() != "none" {
-                return Err(SolverError::Config {
-                    field: "symmetry",
-                    value: "a plane".into(),
-                    allowed: "no refinement with a symmetry plane yet (not checked against the whole domain)",
-                });
-            }
             m.initialise(&mut particles)?;
+            // The initial refinement fitted h without the images: fitted again with them (the
+            // fit reads only positions, volumes and levels, so this is the fit the whole
+            // domain makes), and the images refreshed with it.
+            if refined.splits + refined.merges > 0 {
+                refine.settle(&mut particles, true)?;
+                m.update(&mut particles)?;
+            }
         }
         let s = Self {
             refine_first: particles.next_id(),
@@ -239,7 +243,7 @@ impl<const D: usize> Solver<D> {
             if self.refine_deferred {
                 self.refine_pending = true;
             } else {
-                self.refine.settle(&mut self.particles, ledger.splits + ledger.merges > 0)?;
+                self.settle_refinement(ledger.splits + ledger.merges > 0)?;
             }
         }
         if let Some(m) = &mut self.symmetry {
@@ -383,7 +387,7 @@ impl<const D: usize> Solver<D> {
         let l = &self.refined;
         s.put_counts(
             "solver.refined.counts",
-            &[l.splits, l.merges, l.blocked, l.merge_blocked, l.created, l.removed],
+            &[l.splits, l.merges, l.blocked, l.merge_blocked, l.created, l.removed, l.mirrored],
         );
         s.put_reals("solver.refined.mass", &[l.mass_created, l.mass_removed]);
         self.model.save_state("solver.model", &self.particles, s);
@@ -430,12 +434,14 @@ impl<const D: usize> Solver<D> {
         }
         (self.steps, self.capped_shifts) = (steps, capped);
         self.exchanged = Exchange::restore_state("solver.exchanged", s)?;
-        // Checkpoints written before merge_blocked existed hold five counts.
+        // Checkpoints written before merge_blocked existed hold five counts, and those
+        // written before mirrored existed six.
         let key = "solver.refined.counts";
-        let c: [u64; 6] = match *s.counts(key)? {
-            [a, b, c, d, e] => [a, b, c, 0, d, e],
+        let c: [u64; 7] = match *s.counts(key)? {
+            [a, b, c, d, e] => [a, b, c, 0, d, e, 0],
+            [a, b, c, d, e, f] => [a, b, c, d, e, f, 0],
             _ => {
-                let v = s.counts_n(key, 6)?;
+                let v = s.counts_n(key, 7)?;
                 std::array::from_fn(|k| v[k])
             }
         };
@@ -447,6 +453,7 @@ impl<const D: usize> Solver<D> {
             merge_blocked: c[3],
             created: c[4],
             removed: c[5],
+            mirrored: c[6],
             mass_created: m[0],
             mass_removed: m[1],
         };
@@ -538,8 +545,22 @@ impl<const D: usize> Solver<D> {
     /// changed the particles on any rank). Does nothing if no pass is waiting.
     pub fn fit_refinement(&mut self, changed: bool) -> Result<(), SolverError> {
         if std::mem::take(&mut self.refine_pending) {
-            self.refine.settle(&mut self.particles, changed)?;
+            self.settle_refinement(changed)?;
         }
+        Ok(())
+    }
+
+    /// Fits the fields after a refinement pass that `changed` the particles. With a symmetry
+    /// plane the images are laid afresh first (the set changed), so the fit near the plane
+    /// reads the images of the new particles, not those of the parents a split removed; in a
+    /// distributed run the settlement before this dropped them with the halo.
+    fn settle_refinement(&mut self, changed: bool) -> Result<(), SolverError> {
+        if changed {
+            if let Some(m) = &mut self.symmetry {
+                m.update(&mut self.particles)?;
+            }
+        }
+        self.refine.settle(&mut self.particles, changed)?;
         Ok(())
     }
 

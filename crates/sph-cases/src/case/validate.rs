@@ -383,13 +383,6 @@ impl Geometry {
                 ));
             }
         }
-        if case.refinement.is_some() {
-            return Err(CaseError::invalid(
-                "refinement",
-                "Some(..)",
-                "left out in a case with a symmetry plane (refinement with a plane is not checked against the whole domain yet)",
-            ));
-        }
         Ok(())
     }
 
