@@ -567,8 +567,11 @@ impl<const D: usize, K: Kernel<D>> Refiner<D> for Refinement<D, K> {
             .map(|i| particles.positions()[i])
             .collect();
         if !self.walls.is_empty() {
+            // Cells of level 0's spacing: the check's reach (a daughter's spacing) is at most
+            // that of level 1, and a tank's walls in cells of that size can pass the cell
+            // list's limit (the Wigley tank's: 1.6e6 cells of 2.1 cm).
             self.wall_cells
-                .update(&self.walls, self.spacing(1))
+                .update(&self.walls, self.spacing(0))
                 .map_err(|e| RefineError::Particles(e.to_string()))?;
         }
         let mut ledger = Ledger::default();
@@ -834,6 +837,43 @@ mod tests {
         let mut r = scheme(Pattern::Square, region, false);
         let ledger = r.initialise(&mut p).unwrap();
         assert_eq!((ledger.splits, ledger.blocked, p.len()), (0, 1, 2));
+    }
+
+    /// A parent 1 mm from a symmetry plane (y = 0, the domain above) splits into the hexagon's
+    /// seven daughters, 3.8 mm from it: those the stencil puts below the plane are laid at
+    /// their images, with the velocity reflected, so the daughters are the whole domain's on
+    /// this side of the plane (the parent's own, and those of its image that cross up).
+    #[test]
+    fn daughters_beyond_a_symmetry_plane_are_laid_at_their_images() {
+        let plane = SymmetryPlane { axis: 1, at: 0.0, domain_above: true };
+        let parent = Vector::<2>::new(0.5, 0.001);
+        let region =
+            BoxRegion { min: Vector::<2>::new(0.0, -1.0), max: Vector::<2>::new(1.0, 1.0), level: 1 };
+        let split = |mirror: bool| {
+            let mut p = ParticleSet::<2>::new();
+            p.push(fluid(parent, Vector::<2>::new(1.0, 0.5), 0.1, 0.015));
+            let mut r = scheme(Pattern::Hexagon, region.clone(), false);
+            if mirror {
+                r.mirror_across(plane);
+            }
+            let ledger = r.initialise(&mut p).unwrap();
+            (p, ledger)
+        };
+        let (free, _) = split(false);
+        let (mirrored, ledger) = split(true);
+        let below = (0..free.len()).filter(|&i| free.positions()[i].y < 0.0).count();
+        assert!(below > 0, "the stencil puts no daughter below the plane");
+        assert_eq!(ledger.mirrored as usize, below);
+        assert_eq!(mirrored.len(), 7);
+        for i in 0..free.len() {
+            let (x, v) = (free.positions()[i], free.velocities()[i]);
+            let (x, v) = if x.y < 0.0 { (plane.reflect_point(x), plane.reflect_vector(v)) } else { (x, v) };
+            assert!(x.y >= 0.0);
+            let k =
+                (0..mirrored.len()).find(|&k| (mirrored.positions()[k] - x).norm() < 1e-15).expect("laid");
+            assert_eq!(mirrored.velocities()[k], v);
+            assert_eq!(mirrored.masses()[k], free.masses()[i]);
+        }
     }
 
     #[test]
