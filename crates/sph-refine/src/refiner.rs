@@ -378,8 +378,11 @@ impl<const D: usize, K: Kernel<D>> Refinement<D, K> {
         let (x, m, kind) = (particles.positions(), particles.masses(), particles.kinds());
         let others: Vec<usize> = (0..particles.len()).filter(|&i| kind[i] != ParticleKind::Buffer).collect();
         let ox: Vec<Vector<D>> = others.iter().map(|&i| x[i]).collect();
+        // Cells of level 0's spacing, twice the largest reach of the check (half a merged
+        // spacing), which filters by its own reach: cells of that reach over a whole tank
+        // can pass the cell list's limit (the refined Wigley tank's: 1.2e6 cells of 2.5 cm).
         let mut cells = CellList::new();
-        cells.update(&ox, 0.5 * self.spacing(0)).map_err(|e| RefineError::Particles(e.to_string()))?;
+        cells.update(&ox, self.spacing(0)).map_err(|e| RefineError::Particles(e.to_string()))?;
         let mut in_group = vec![false; particles.len()];
         let mut accepted: Vec<(Vector<D>, Real)> = Vec::new();
         let mut out = Vec::with_capacity(groups.len());
