@@ -252,9 +252,10 @@ fn paired_differences(a: &[State], b: &[State]) -> (Real, Real, Real, Real, Real
 #[test]
 fn a_refined_half_3d_dam_break_is_the_half_of_the_whole() {
     let dp = 0.01;
-    // A wider stencil than the level one (which lays the daughters within 0.36 dp of the
-    // parent across the plane, so only a parent that came within that of the plane would
-    // cross it): eps h = 0.78 dp, so the first row's daughters along -y cross.
+    // A wider stencil than the level one, which lays none of the first row's daughters
+    // (dp/2 from the plane) beyond it (tried: no daughter mirrored), so only a parent that
+    // came closer to the plane would cross it: eps h = 0.78 dp, and the first row's
+    // daughters along -y cross.
     let refinement =
         "Some((pattern: Icosahedron, stencil: Given(eps: 0.6, alpha: 0.9, lambda_centre: Some(0.1)), \
                       merge: false, every: 10, \
