@@ -166,6 +166,25 @@ fn a_half_dam_break_with_a_symmetry_plane_is_the_half_of_the_whole() {
     assert!(rms > 0.1 * dp, "a wall at the plane passes for a symmetry plane: RMS {:.3} dp", rms / dp);
 }
 
+/// The 3D dam break of the tests below, whole or (`half`) halved at y = 0 by a symmetry plane:
+/// a column 6 x 20 x 10 cm (dp = 1 cm) against the x = 0 wall of a tank 30 x 20 cm, mDBC walls,
+/// to 0.1 s, with the fields `more` set too.
+fn dam_break_3d(half: bool, more: &[(&str, &str)]) -> Case {
+    let (y0, plane) = if half { (0.0, "Some(TankFace(axis: 1, side: Low))") } else { (-0.1, "None") };
+    let geometry = format!(
+        "Geometry(tank_min: [0.0, {y0}, 0.0], tank_max: [0.3, 0.1, 0.15], \
+         fluid: [FluidBlock(min: [0.0, {y0}, 0.0], max: [0.06, 0.1, 0.1])], symmetry_plane: {plane})"
+    );
+    let mut sets = vec![
+        ("geometry", geometry.as_str()),
+        ("boundary", "Mdbc"),
+        ("validation", "None"),
+        ("end_time", "0.1"),
+    ];
+    sets.extend_from_slice(more);
+    common::case_with("still_water_3d.ron", &sets)
+}
+
 /// The same in 3D, with the plane normal to y (as a hull's centre plane), mDBC walls (whose
 /// mirror vectors the images reflect) and the symplectic integrator (whose saved positions
 /// are points, reflected as points): a column 6 x 20 x 10 cm (dp = 1 cm) against the x = 0
@@ -173,19 +192,8 @@ fn a_half_dam_break_with_a_symmetry_plane_is_the_half_of_the_whole() {
 #[test]
 fn a_half_3d_dam_break_with_mdbc_walls_is_the_half_of_the_whole() {
     let dp = 0.01;
-    let case = |half: bool| {
-        let (y0, plane) = if half { (0.0, "Some(TankFace(axis: 1, side: Low))") } else { (-0.1, "None") };
-        let geometry = format!(
-            "Geometry(tank_min: [0.0, {y0}, 0.0], tank_max: [0.3, 0.1, 0.15], \
-             fluid: [FluidBlock(min: [0.0, {y0}, 0.0], max: [0.06, 0.1, 0.1])], symmetry_plane: {plane})"
-        );
-        common::case_with(
-            "still_water_3d.ron",
-            &[("geometry", &geometry), ("boundary", "Mdbc"), ("validation", "None"), ("end_time", "0.1")],
-        )
-    };
-    let (whole, _) = run::<3>(&case(false), 0.1);
-    let (half, images) = run::<3>(&case(true), 0.1);
+    let (whole, _) = run::<3>(&dam_break_3d(false, &[]), 0.1);
+    let (half, images) = run::<3>(&dam_break_3d(true, &[]), 0.1);
     assert!(images > 0);
     // Start indices: y counted from the plane in both (the whole's tank starts at -0.1 m).
     assert_half_of_whole("3D mDBC", &half, &whole, 1, dp);
@@ -260,23 +268,7 @@ fn a_refined_half_3d_dam_break_is_the_half_of_the_whole() {
         "Some((pattern: Icosahedron, stencil: Given(eps: 0.6, alpha: 0.9, lambda_centre: Some(0.1)), \
                       merge: false, every: 10, \
                       regions: [Box(min: [0.0, -0.03, 0.0], max: [0.3, 0.03, 0.15], level: 1)]))";
-    let case = |half: bool| {
-        let (y0, plane) = if half { (0.0, "Some(TankFace(axis: 1, side: Low))") } else { (-0.1, "None") };
-        let geometry = format!(
-            "Geometry(tank_min: [0.0, {y0}, 0.0], tank_max: [0.3, 0.1, 0.15], \
-             fluid: [FluidBlock(min: [0.0, {y0}, 0.0], max: [0.06, 0.1, 0.1])], symmetry_plane: {plane})"
-        );
-        common::case_with(
-            "still_water_3d.ron",
-            &[
-                ("geometry", &geometry),
-                ("boundary", "Mdbc"),
-                ("validation", "None"),
-                ("end_time", "0.1"),
-                ("refinement", refinement),
-            ],
-        )
-    };
+    let case = |half: bool| dam_break_3d(half, &[("refinement", refinement)]);
     let run = |case: &Case| {
         let (mut solver, _) = build::solver::<3>(case).unwrap();
         let initial = solver.refined();
