@@ -37,7 +37,9 @@ pub use mesh::MeshSolid;
 pub use naca4::Naca4;
 pub use polygon::{polygon_area, polygon_signed_distance};
 pub use shape::{Shape2, SurfaceSample};
-pub use solid::{box_signed_distance, solid_particle_bound, solid_particles, Cuboid, Shape3, Sphere};
+pub use solid::{
+    box_signed_distance, solid_particle_bound, solid_particle_count, solid_particles, Cuboid, Shape3, Sphere,
+};
 pub use wigley::Wigley;
 
 pub use sph_core::{Real, Vector};

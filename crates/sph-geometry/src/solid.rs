@@ -146,34 +146,72 @@ pub fn solid_particles(
     layers: usize,
 ) -> Vec<(Vector<3>, Vector<3>)> {
     assert!(dp.is_finite() && dp > 0.0, "solid_particles: dp must be finite and > 0, got {dp}");
+    lattice_in_layers(shape, origin, dp, layers).map(|x| (x, 2.0 * (shape.closest_point(&x) - x))).collect()
+}
+
+/// How many of [`solid_particles`]' points `keep` keeps, counted without storing them (a
+/// case keeps those inside its tank). Visits the same lattice points, so it costs a signed
+/// distance for each lattice point of the shape's bounds.
+///
+/// # Panics
+/// If dp is not finite and positive.
+pub fn solid_particle_count(
+    shape: &dyn Shape3,
+    origin: &Vector<3>,
+    dp: Real,
+    layers: usize,
+    keep: &dyn Fn(&Vector<3>) -> bool,
+) -> u64 {
+    assert!(dp.is_finite() && dp > 0.0, "solid_particle_count: dp must be finite and > 0, got {dp}");
+    lattice_in_layers(shape, origin, dp, layers).filter(|x| keep(x)).count() as u64
+}
+
+/// The lattice points of [`solid_particles`], in lattice order (x fastest).
+fn lattice_in_layers<'a>(
+    shape: &'a dyn Shape3,
+    origin: &Vector<3>,
+    dp: Real,
+    layers: usize,
+) -> impl Iterator<Item = Vector<3>> + 'a {
     let reach = layers as Real * dp;
     let (lo, hi) = shape.bounds();
+    let origin = *origin;
     // Lattice index ranges covering the bounds: x_k = origin + (k + 1/2) dp.
-    let range = |a: usize| {
+    let range = move |a: usize| {
         let first = ((lo[a] - origin[a]) / dp - 0.5).floor() as i64;
         let last = ((hi[a] - origin[a]) / dp - 0.5).ceil() as i64;
         first..=last
     };
-    let mut out = Vec::new();
-    for k in range(2) {
-        for j in range(1) {
-            for i in range(0) {
-                let x = origin + Vector::<3>::new(i as Real + 0.5, j as Real + 0.5, k as Real + 0.5) * dp;
-                let d = shape.signed_distance(&x);
-                if d < 0.0 && d >= -reach {
-                    out.push((x, 2.0 * (shape.closest_point(&x) - x)));
-                }
-            }
-        }
-    }
-    out
+    range(2)
+        .flat_map(move |k| range(1).flat_map(move |j| range(0).map(move |i| (i, j, k))))
+        .map(move |(i, j, k)| {
+            origin + Vector::<3>::new(i as Real + 0.5, j as Real + 0.5, k as Real + 0.5) * dp
+        })
+        .filter(move |x| {
+            let d = shape.signed_distance(x);
+            d < 0.0 && d >= -reach
+        })
 }
 
 /// An upper bound on the number of particles [`solid_particles`] gives: the lattice points
 /// of the shape's bounds grown by dp on every side ([`crate::box_points`]), which hold every
 /// lattice point of the bounds whatever the lattice's offset; `None` where it overflows.
-pub fn solid_particle_bound(shape: &dyn Shape3, dp: Real) -> Option<u64> {
-    let (lo, hi) = shape.bounds();
+/// `within` cuts the bounds to a box first, where the caller keeps only the particles inside
+/// it (a case keeps a body's wall particles inside its tank, so a hull on the tank's side wall
+/// or symmetry plane is half a hull); a shape outside the box gives 0.
+pub fn solid_particle_bound(
+    shape: &dyn Shape3,
+    dp: Real,
+    within: Option<(Vector<3>, Vector<3>)>,
+) -> Option<u64> {
+    let (mut lo, mut hi) = shape.bounds();
+    if let Some((a, b)) = within {
+        lo = lo.sup(&a);
+        hi = hi.inf(&b);
+        if (0..3).any(|k| lo[k] > hi[k]) {
+            return Some(0);
+        }
+    }
     let pad = Vector::<3>::repeat(dp);
     crate::box_points(&(lo - pad), &(hi + pad), dp).map(|n| n as u64)
 }

@@ -90,7 +90,7 @@ fn a_sphere_gets_full_wall_layers_with_radial_mirrors() {
         let near = walls.iter().map(|(x, _)| (x - p).norm()).fold(Real::INFINITY, Real::min);
         assert!(near < 3f64.sqrt() * dp, "surface point {p:?} is {near} m from the nearest wall particle");
     }
-    assert!(solid_particle_bound(&s, dp).unwrap() >= walls.len() as u64);
+    assert!(solid_particle_bound(&s, dp, None).unwrap() >= walls.len() as u64);
 }
 
 fn wigley() -> Wigley {
@@ -357,4 +357,24 @@ fn the_wigley_hull_gets_conforming_layers() {
     let shell = solid_particles(&hull, &Vector::<3>::zeros(), dp / 4.0, 8).len() as Real * (dp / 4.0).powi(3);
     let volume = walls.len() as Real * dp.powi(3);
     assert!((volume / shell - 1.0).abs() < 0.1, "layers hold {volume} m^3 against the shell's {shell}");
+}
+
+/// The bound cut to a box holds every particle inside the box and no more than the cut
+/// bounds' lattice: half a Wigley hull on its centre plane is bounded by half the whole's
+/// bound (padding aside), not by the whole hull's; a box beside the hull gives 0.
+#[test]
+fn the_bound_cut_to_a_box_holds_the_particles_inside_it() {
+    let hull = wigley();
+    let dp = 0.02;
+    let walls = solid_particles(&hull, &Vector::<3>::zeros(), dp, 8);
+    let side = (Vector::<3>::new(-10.0, 0.0, -10.0), Vector::<3>::new(10.0, 10.0, 10.0));
+    let kept = walls.iter().filter(|(x, _)| x[1] > 0.0).count() as u64;
+    let (whole, half) = (
+        solid_particle_bound(&hull, dp, None).unwrap(),
+        solid_particle_bound(&hull, dp, Some(side)).unwrap(),
+    );
+    assert!(half >= kept, "{half} bound for {kept} particles on one side");
+    assert!(2 * half < whole + 2 * whole / 10, "the half's bound {half} against the whole's {whole}");
+    let beside = (Vector::<3>::new(-10.0, 1.0, -10.0), Vector::<3>::new(10.0, 10.0, 10.0));
+    assert_eq!(solid_particle_bound(&hull, dp, Some(beside)), Some(0));
 }

@@ -287,7 +287,7 @@ fn solid_walls<const D: usize>(
     }
     let (lo, hi) = (to_vector::<3>(&geo.tank_min), to_vector::<3>(&geo.tank_max));
     let open_top = !geo.closed_top;
-    let inside = |x: &Vector<3>| (0..3).all(|k| x[k] > lo[k] && (x[k] < hi[k] || (k == 2 && open_top)));
+    let inside = size::inside_tank(case);
     let mut faces = Vec::new();
     for k in (0..3).filter(|&k| !case.is_periodic(k)) {
         faces.push(DomainFace { axis: k, at: lo[k], side: 1.0 });

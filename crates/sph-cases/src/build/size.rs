@@ -5,7 +5,9 @@
 use crate::case::{to_vector, BodyConfig, BoundaryName, Case, RegionConfig};
 use crate::CaseError;
 use sph_core::{Real, Vector};
-use sph_geometry::{body_particle_estimate, box_points, solid_particle_bound, tank_wall_count};
+use sph_geometry::{
+    body_particle_estimate, box_points, solid_particle_bound, solid_particle_count, tank_wall_count,
+};
 use sph_refine::region::target_level;
 
 /// A lower bound of the memory a particle needs during a run, bytes: its columns and the
@@ -87,11 +89,11 @@ pub fn count<const D: usize>(case: &Case) -> Result<ParticleCount, CaseError> {
                 .ok_or_else(|| too_many("a body"))?;
             walls = walls.saturating_add(n as u64);
         } else if D == 3 && body.is_solid() {
-            // The lattice points of the bounds: an upper bound (a hull's layers fill most of it).
             let solid = body
                 .solid()
                 .map_err(|e| CaseError::invalid("geometry.bodies", body.kind_name(), e.to_string()))?;
-            walls = walls.saturating_add(solid_particle_bound(&*solid, s).ok_or_else(|| too_many("a body"))?);
+            walls =
+                walls.saturating_add(solid_wall_count(case, &*solid, s).ok_or_else(|| too_many("a body"))?);
         }
     }
     let mut buffers: u64 = 0;
@@ -107,6 +109,39 @@ pub fn count<const D: usize>(case: &Case) -> Result<ParticleCount, CaseError> {
     let fluid = fluid.checked_add(refined_extra::<D>(case)?).ok_or_else(|| too_many("the refined fluid"))?;
     let images = image_bound::<D>(case).ok_or_else(|| too_many("the symmetry plane's images"))?;
     Ok(ParticleCount { fluid, walls, buffers, images })
+}
+
+/// The most lattice points of a curved 3D body's bounds that [`solid_wall_count`] visits one
+/// by one (a signed distance each, a few seconds); beyond it the bounds' lattice is the count.
+const COUNTED_SOLID_POINTS: u64 = 1 << 22;
+
+/// The wall particles of a curved 3D body at spacing s: the lattice layers counted as the
+/// build lays them (inside the tank, so a hull on its centre plane is half a hull), where the
+/// bounds hold at most [`COUNTED_SOLID_POINTS`]; otherwise, and for conforming layers, the
+/// lattice points of the bounds cut to the tank, an upper bound (a slender hull fills a
+/// quarter of its bounds). `None` where the bound overflows.
+fn solid_wall_count(case: &Case, solid: &dyn sph_geometry::Shape3, s: Real) -> Option<u64> {
+    let g = &case.geometry;
+    let (lo, mut top) = (to_vector::<3>(&g.tank_min), to_vector::<3>(&g.tank_max));
+    if !g.closed_top {
+        top[2] = Real::INFINITY;
+    }
+    let bound = solid_particle_bound(solid, s, Some((lo, top)))?;
+    let conforming = g.solid_walls == Some(crate::case::SolidWalls::Conforming);
+    if conforming || solid_particle_bound(solid, s, None)? > COUNTED_SOLID_POINTS {
+        return Some(bound);
+    }
+    let layers = super::refine::body_wall_layers(case, s);
+    Some(solid_particle_count(solid, &lo, s, layers, &inside_tank(case)))
+}
+
+/// Whether a 3D body's wall particle at x is kept: strictly inside the tank, or above it where
+/// the top is open.
+pub(crate) fn inside_tank(case: &Case) -> impl Fn(&Vector<3>) -> bool {
+    let geo = &case.geometry;
+    let (lo, hi) = (to_vector::<3>(&geo.tank_min), to_vector::<3>(&geo.tank_max));
+    let open_top = !geo.closed_top;
+    move |x: &Vector<3>| (0..3).all(|k| x[k] > lo[k] && (x[k] < hi[k] || (k == 2 && open_top)))
 }
 
 /// The lattice points of the slab a symmetry plane's images fill: as deep as their reach (the
