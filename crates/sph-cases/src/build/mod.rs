@@ -328,15 +328,11 @@ fn body_walls<const D: usize>(
     shapes: &[Box<dyn Shape2>],
     boxes: &[(usize, Vector<D>, Vector<D>)],
 ) -> Vec<(Vector<D>, Vector<D>, Real, Real, Real)> {
-    let geo = &case.geometry;
     let spacings = refine::body_wall_spacings(case);
     let mut walls = Vec::new();
     if D == 3 {
-        let (tmin, mut top) = (to_vector::<D>(&geo.tank_min), to_vector::<D>(&geo.tank_max));
         // The tank's top is no wall when it is open: a box's top face above it stays wetted.
-        if !geo.closed_top {
-            top[D - 1] = Real::INFINITY;
-        }
+        let (tmin, top) = size::tank_box::<D>(case);
         for (b, lo, hi) in boxes {
             let s = spacings[*b];
             if s == case.dp {

@@ -121,27 +121,30 @@ const COUNTED_SOLID_POINTS: u64 = 1 << 22;
 /// lattice points of the bounds cut to the tank, an upper bound (a slender hull fills a
 /// quarter of its bounds). `None` where the bound overflows.
 fn solid_wall_count(case: &Case, solid: &dyn sph_geometry::Shape3, s: Real) -> Option<u64> {
-    let g = &case.geometry;
-    let (lo, mut top) = (to_vector::<3>(&g.tank_min), to_vector::<3>(&g.tank_max));
-    if !g.closed_top {
-        top[2] = Real::INFINITY;
-    }
-    let bound = solid_particle_bound(solid, s, Some((lo, top)))?;
-    let conforming = g.solid_walls == Some(crate::case::SolidWalls::Conforming);
+    let tank = tank_box::<3>(case);
+    let conforming = case.geometry.solid_walls == Some(crate::case::SolidWalls::Conforming);
     if conforming || solid_particle_bound(solid, s, None)? > COUNTED_SOLID_POINTS {
-        return Some(bound);
+        return solid_particle_bound(solid, s, Some(tank));
     }
     let layers = super::refine::body_wall_layers(case, s);
-    Some(solid_particle_count(solid, &lo, s, layers, &inside_tank(case)))
+    Some(solid_particle_count(solid, &tank.0, s, layers, &inside_tank(case)))
 }
 
-/// Whether a 3D body's wall particle at x is kept: strictly inside the tank, or above it where
-/// the top is open.
+/// The tank's corners, its top at infinity where it is open (the top is then no wall, and a
+/// body's walls above it are kept).
+pub(crate) fn tank_box<const D: usize>(case: &Case) -> (Vector<D>, Vector<D>) {
+    let g = &case.geometry;
+    let (lo, mut hi) = (to_vector::<D>(&g.tank_min), to_vector::<D>(&g.tank_max));
+    if !g.closed_top {
+        hi[D - 1] = Real::INFINITY;
+    }
+    (lo, hi)
+}
+
+/// Whether a 3D body's wall particle at x is kept: strictly inside [`tank_box`].
 pub(crate) fn inside_tank(case: &Case) -> impl Fn(&Vector<3>) -> bool {
-    let geo = &case.geometry;
-    let (lo, hi) = (to_vector::<3>(&geo.tank_min), to_vector::<3>(&geo.tank_max));
-    let open_top = !geo.closed_top;
-    move |x: &Vector<3>| (0..3).all(|k| x[k] > lo[k] && (x[k] < hi[k] || (k == 2 && open_top)))
+    let (lo, hi) = tank_box::<3>(case);
+    move |x: &Vector<3>| (0..3).all(|k| x[k] > lo[k] && x[k] < hi[k])
 }
 
 /// The lattice points of the slab a symmetry plane's images fill: as deep as their reach (the
